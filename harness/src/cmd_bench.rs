@@ -1,0 +1,75 @@
+//! `harness bench` (each benchmark beside its peer, printing both and the ratio) and `harness setup`.
+
+use anyhow::{Result, bail};
+use clap::{Args, Subcommand};
+use traffic::{ScenarioSpec, SumoSim};
+
+/// Arguments of `harness bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    what: BenchWhat,
+}
+
+#[derive(Subcommand, Debug)]
+enum BenchWhat {
+    /// Reading every actor's state through the pyo3 bridge vs a pure-Python libsumo loop, same run.
+    Traffic {
+        /// SUMO scenario to read.
+        #[arg(long, default_value = "dense_grid")]
+        scenario: String,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Steps to time.
+        #[arg(long, default_value_t = 600)]
+        steps: u64,
+        /// Repetitions (the best of each side is reported).
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+    },
+}
+
+/// `harness bench`.
+pub fn bench(a: &BenchArgs) -> Result<()> {
+    match &a.what {
+        BenchWhat::Traffic { scenario, seed, steps, repeat } => bench_traffic(scenario, *seed, *steps, *repeat),
+    }
+}
+
+fn bench_traffic(scenario: &str, seed: u64, steps: u64, repeat: u32) -> Result<()> {
+    let spec = ScenarioSpec::resolve(scenario)?;
+    if spec.backend != traffic::Backend::Sumo {
+        bail!("bench traffic: scenario {scenario} is not a SUMO scenario");
+    }
+    let (mut bridge, mut python, mut read) = (f64::INFINITY, f64::INFINITY, 0);
+    for _ in 0..repeat.max(1) {
+        let r = SumoSim::bench_reading(&spec, seed, steps)?;
+        bridge = bridge.min(r.bridge_s);
+        python = python.min(r.python_s);
+        read = r.actors_read;
+    }
+    let per = |s: f64| s / read.max(1) as f64 * 1e9;
+    println!("bench traffic: {scenario} seed {seed}, {steps} steps, {read} actor states read (best of {repeat})");
+    println!("  rust bridge (pyo3)   {:>9.1} ms  {:>7.0} ns/actor", bridge * 1e3, per(bridge));
+    println!("  pure-python libsumo  {:>9.1} ms  {:>7.0} ns/actor", python * 1e3, per(python));
+    println!("  ratio bridge/python  {:>9.3}  (overhead {:+.1} %)", bridge / python, (bridge / python - 1.0) * 100.0);
+    Ok(())
+}
+
+/// Arguments of `harness setup`.
+#[derive(Args, Debug)]
+pub struct SetupArgs {}
+
+/// `harness setup`: makes the venv and prints its paths as JSON.
+pub fn setup(_a: &SetupArgs) -> Result<()> {
+    let env = traffic::pyenv::ensure_venv()?;
+    println!(
+        "{}",
+        serde_json::json!({
+            "venv": env.venv, "python": env.python, "site_packages": env.site_packages,
+            "sumo_home": env.sumo_home(), "sumo": env.sumo_binary("sumo"), "netconvert": env.sumo_binary("netconvert"),
+        })
+    );
+    Ok(())
+}

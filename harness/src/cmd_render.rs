@@ -1,0 +1,70 @@
+//! `harness render`: one frame of a scenario, or of a recorded trace, as a bird's-eye-view PNG.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use scene::EgoCommand;
+use traffic::TrafficSim;
+
+use crate::cmd_record::check_output;
+use crate::render::{RenderOptions, fit_map, render_scene};
+use crate::scenario_arg::ScenarioArg;
+
+/// Arguments of `harness render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Render a frame of this recorded trace instead of running a scenario.
+    #[arg(long, conflicts_with_all = ["scenario", "sumocfg"])]
+    trace: Option<PathBuf>,
+    /// Simulation seed (default: the scenario's first seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Frame index to render (0 = the end of warm-up).
+    #[arg(long, default_value_t = 0)]
+    frame: u64,
+    /// Show the whole map instead of the 120 m around the ego.
+    #[arg(long)]
+    whole_map: bool,
+    /// Image size in pixels (square).
+    #[arg(long, default_value_t = 1000)]
+    size: u32,
+    /// PNG file to write.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `harness render`.
+pub fn render(a: &RenderArgs) -> Result<()> {
+    check_output(&a.out)?;
+    if a.size < 64 || a.size > 8192 {
+        bail!("--size {}: expected 64 to 8192 pixels", a.size);
+    }
+    let (mut sim, label): (Box<dyn TrafficSim>, String) = match &a.trace {
+        Some(t) => (Box::new(traffic::ReplaySim::open(t)?), t.display().to_string()),
+        None => {
+            let spec = a.scenario.load()?;
+            let seed = a.seed.unwrap_or(spec.seeds[0]);
+            (traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?, format!("{} seed {seed}", spec.name))
+        }
+    };
+    let mut frame = None;
+    for _ in 0..=a.frame {
+        frame = sim.next_frame(&EgoCommand::default())?;
+        if frame.is_none() {
+            bail!("{label}: the run has fewer than {} frames", a.frame + 1);
+        }
+    }
+    let frame = frame.context("no frame")?;
+    let opts = if a.whole_map {
+        fit_map(sim.map(), a.size, a.size)
+    } else {
+        RenderOptions { width_px: a.size, height_px: a.size, metres_per_px: 120.0 / f64::from(a.size), ..RenderOptions::default() }
+    };
+    let png = render_scene(sim.map(), &frame, &opts)?;
+    traffic::trace::write_atomic(&a.out, &png)?;
+    eprintln!("rendered {label} frame {} (t = {:.1} s) to {}", frame.frame, frame.t, a.out.display());
+    Ok(())
+}

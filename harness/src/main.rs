@@ -1,0 +1,57 @@
+//! `harness`: the interplay command line. `main` only parses, dispatches and maps errors to exit codes.
+
+mod cmd_bench;
+mod cmd_record;
+mod cmd_render;
+mod font;
+mod geometry;
+mod interaction;
+mod render;
+mod scenario_arg;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// interplay: a closed-loop benchmark harness for interaction-aware forecasting from sensor data.
+#[derive(Parser)]
+#[command(name = "harness", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario and write its trace (one frame a line, JSON Lines) and its map beside it.
+    Record(cmd_record::RecordArgs),
+    /// Render one frame of a scenario (or of a recorded trace) as a bird's-eye-view PNG.
+    Render(cmd_render::RenderArgs),
+    /// Interaction statistics of a recorded trace (stops at stop lines, yielding, braking, lane changes).
+    Inspect(cmd_record::InspectArgs),
+    /// Benchmarks, each beside its peer, printing both and the ratio.
+    Bench(cmd_bench::BenchArgs),
+    /// Create (if needed) the project's Python environment and print where it is.
+    Setup(cmd_bench::SetupArgs),
+    /// List the scenario library.
+    Scenarios,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Record(a) => cmd_record::record(&a),
+        Command::Render(a) => cmd_render::render(&a),
+        Command::Inspect(a) => cmd_record::inspect(&a),
+        Command::Bench(a) => cmd_bench::bench(&a),
+        Command::Setup(a) => cmd_bench::setup(&a),
+        Command::Scenarios => scenario_arg::list(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

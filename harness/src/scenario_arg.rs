@@ -1,0 +1,49 @@
+//! How every command names a scenario: a library name, a scenario folder, or `--sumocfg PATH` for a user's
+//! own SUMO scenario run as it is.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use traffic::ScenarioSpec;
+
+/// The scenario a command runs.
+#[derive(Args, Debug, Clone)]
+pub struct ScenarioArg {
+    /// Library name (see `harness scenarios`) or the path of a scenario folder.
+    pub scenario: Option<String>,
+    /// Run a user's own SUMO configuration as it is, instead of a library scenario.
+    #[arg(long, value_name = "PATH", conflicts_with = "scenario")]
+    pub sumocfg: Option<PathBuf>,
+    /// With --sumocfg: the vehicle to mount the sensor on (default: the first vehicle that appears).
+    #[arg(long, requires = "sumocfg")]
+    pub ego: Option<String>,
+    /// With --sumocfg: seconds to record.
+    #[arg(long, default_value_t = 60.0, requires = "sumocfg")]
+    pub duration: f64,
+    /// With --sumocfg: seconds to simulate before recording.
+    #[arg(long, default_value_t = 0.0, requires = "sumocfg")]
+    pub warmup: f64,
+}
+
+impl ScenarioArg {
+    /// Loads and validates the scenario.
+    pub fn load(&self) -> Result<ScenarioSpec> {
+        Ok(match (&self.scenario, &self.sumocfg) {
+            (Some(s), _) => ScenarioSpec::resolve(s)?,
+            (None, Some(cfg)) => ScenarioSpec::from_sumocfg(cfg, self.duration, self.warmup, self.ego.clone())?,
+            (None, None) => bail!("name a scenario (see `harness scenarios`) or pass --sumocfg PATH"),
+        })
+    }
+}
+
+/// `harness scenarios`.
+pub fn list() -> Result<()> {
+    for name in traffic::scenario::library_names() {
+        match ScenarioSpec::resolve(&name) {
+            Ok(s) => println!("{name:<20} {:<12} {:>5.0} s  {}", format!("{:?}", s.backend).to_lowercase(), s.duration_s, s.description),
+            Err(e) => println!("{name:<20} INVALID: {e}"),
+        }
+    }
+    Ok(())
+}

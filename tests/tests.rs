@@ -1,0 +1,1 @@
+//! Workspace integration tests (end-to-end on real SUMO, CLI).

@@ -1,0 +1,92 @@
+"""interplay's side of highway-env: one environment at a true 10 Hz, stable vehicle ids, y-up output.
+
+Loaded by traffic/src/pybridge.rs; the Rust side sees only tuples of plain values.
+"""
+import json
+import warnings
+
+warnings.filterwarnings("ignore")
+
+import gymnasium as gym  # noqa: E402
+import highway_env  # noqa: E402,F401  (registers the envs)
+
+gym.register_envs(highway_env)
+
+SAMPLE_STEP_M = 2.0
+
+
+class Session:
+    def __init__(self, env_id, config_json, seed):
+        config = json.loads(config_json)
+        # 10 Hz for real: one policy step = simulation_frequency // policy_frequency frames of
+        # 1 / simulation_frequency s. 15 / 10 would advance 1/15 s per step.
+        config["policy_frequency"] = 10
+        if config.get("simulation_frequency") not in (10, 20):
+            config["simulation_frequency"] = 20
+        self.env = gym.make(env_id, config=config)
+        self.env.reset(seed=int(seed))
+        u = self.env.unwrapped
+        self.idle = u.action_type.actions_indexes["IDLE"]
+        self.names = {}
+        self.alive = []  # keeps every named vehicle alive, so id() is never reused within a run
+
+    def _name(self, v):
+        u = self.env.unwrapped
+        if v is u.vehicle:
+            return "ego"
+        key = id(v)
+        name = self.names.get(key)
+        if name is None:
+            name = "hw%d" % len(self.names)
+            self.names[key] = name
+            self.alive.append(v)
+        return name
+
+    def step(self, target_speed):
+        u = self.env.unwrapped
+        if target_speed is not None and hasattr(u.vehicle, "target_speed"):
+            u.vehicle.target_speed = float(target_speed)
+        _, _, terminated, truncated, _ = self.env.step(self.idle)
+        return bool(terminated or truncated)
+
+    def read(self):
+        u = self.env.unwrapped
+        rows = []
+        for v in u.road.vehicles:
+            rows.append((
+                self._name(v),
+                float(v.position[0]),
+                -float(v.position[1]),  # y-down -> y-up
+                -float(v.heading),
+                float(v.speed),
+                float(v.LENGTH),
+                float(v.WIDTH),
+                type(v).__name__,
+                v is u.vehicle,
+            ))
+        return float(u.time), rows
+
+    def lanes(self):
+        u = self.env.unwrapped
+        out = []
+        for start, ends in u.road.network.graph.items():
+            for end, lanes in ends.items():
+                for i, lane in enumerate(lanes):
+                    n = max(2, int(lane.length // SAMPLE_STEP_M) + 1)
+                    ss = [lane.length * k / (n - 1) for k in range(n)]
+                    w = float(lane.width_at(0.0))
+
+                    def at(s, lat):
+                        p = lane.position(s, lat)
+                        return [float(p[0]), -float(p[1])]
+
+                    out.append((
+                        "%s_%s_%d" % (start, end, i),
+                        [at(s, 0.0) for s in ss],
+                        [at(s, -w / 2) for s in ss],
+                        [at(s, w / 2) for s in ss],
+                        w,
+                        float(getattr(lane, "speed_limit", 0.0) or 0.0),
+                        (int(lane.line_types[0]), int(lane.line_types[1])),
+                    ))
+        return out
