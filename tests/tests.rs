@@ -1,1 +1,9 @@
-//! Workspace integration tests (end-to-end on real SUMO, CLI).
+//! Workspace integration tests: the harness binary end to end on real SUMO and highway-env, each run in its
+//! own process (libsumo allows one simulation per process).
+
+mod util;
+
+mod bad_input;
+mod determinism;
+mod scenarios;
+mod sumo_fcd;

@@ -109,7 +109,6 @@ const LINE_OPPOSING: Rgb = [236, 164, 24];
 const LINE_ROAD_EDGE: Rgb = [92, 96, 106];
 const STOP_SIGN: Rgb = [214, 38, 38];
 const STOP_YIELD: Rgb = [242, 140, 24];
-const STOP_PRIORITY: Rgb = [150, 154, 164];
 const SIGNAL_GREEN: Rgb = [30, 168, 64];
 const SIGNAL_GREEN_MINOR: Rgb = [130, 204, 96];
 const SIGNAL_YELLOW: Rgb = [240, 200, 0];
@@ -453,7 +452,7 @@ fn longest_edge_axes(pts: &[(f32, f32)]) -> Option<((f32, f32), (f32, f32))> {
     (len > 0.0).then(|| ((dx / len, dy / len), (-dy / len, dx / len)))
 }
 
-/// Stop lines are thick, 0.5 m with a 3 px floor; priority ends get a hairline just to show the lane end.
+/// Stop lines are thick, 0.5 m with a 3 px floor.
 const STOP_WIDTH_M: f64 = 0.5;
 
 fn draw_stop_line(pixmap: &mut Pixmap, view: &View, line: &StopLine, signals: &HashMap<(&str, u32), SignalColor>) {
@@ -462,12 +461,6 @@ fn draw_stop_line(pixmap: &mut Pixmap, view: &View, line: &StopLine, signals: &H
     let colour = match &line.control {
         StopControl::AllWayStop | StopControl::MinorStop => STOP_SIGN,
         StopControl::Yield => STOP_YIELD,
-        StopControl::Priority => {
-            if let Some(path) = segment(left, right) {
-                stroke(pixmap, &path, STOP_PRIORITY, 1.0, None);
-            }
-            return;
-        }
         StopControl::TrafficLight { tls, links } => {
             draw_signal_line(pixmap, (left, right), thick, tls, links, signals);
             return;

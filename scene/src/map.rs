@@ -131,11 +131,10 @@ pub enum StopControl {
         /// Its link indices controlling this lane's connections.
         links: Vec<u32>,
     },
-    /// This lane has priority.
-    Priority,
 }
 
-/// A stop line across the end of an incoming lane.
+/// A stop line across the end of an incoming lane that must stop, yield or obey a signal (a lane with
+/// priority over all its links has none).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StopLine {
     /// The lane it ends.

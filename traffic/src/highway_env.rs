@@ -33,7 +33,7 @@ impl HighwayEnvSim {
         }
         // The env's own time limit must not end the run before the scenario does.
         config.entry("duration").or_insert_with(|| serde_json::json!(spec.warmup_s + spec.duration_s + 1.0));
-        let session = HighwaySession::start(&hw.env, &serde_json::Value::Object(config).to_string(), seed)?;
+        let session = HighwaySession::start(&hw.env, &serde_json::Value::Object(config).to_string(), seed, hw.ego_driver.as_str())?;
         let map = map_from_lanes(&session.lanes()?);
         let mut sim = Self { session, map, frame: 0, steps: 0, max_frames: spec.num_frames(), ended: false };
         for _ in 0..warmup_steps(spec.warmup_s) {
@@ -87,8 +87,8 @@ impl TrafficSim for HighwayEnvSim {
     }
 }
 
-/// Lanes with polygons; striped lines become same-direction dividers, continuous ones road edges, or
-/// opposing dividers where a lane of the other direction runs right beside them.
+/// Lanes with polygons; lines become opposing dividers where a lane of the other direction runs right beside
+/// them, else striped ones same-direction dividers and continuous ones road edges.
 fn map_from_lanes(lanes: &[HighwayLane]) -> MapElements {
     let mut map = MapElements::default();
     for l in lanes {
@@ -96,9 +96,11 @@ fn map_from_lanes(lanes: &[HighwayLane]) -> MapElements {
         polygon.extend(l.left.iter().rev());
         map.lanes.push(Lane { id: l.id.clone(), kind: LaneKind::Driving, centerline: l.center.clone(), polygon, width: l.width, speed_limit_mps: l.speed_limit });
         for (line, points) in [(l.line_types.0, &l.left), (l.line_types.1, &l.right)] {
+            // highway-env marks the centre line of two-way roads striped or continuous alike: what is on the other
+            // side decides.
             let kind = match line {
+                1..=3 if runs_beside_opposing(l, points, lanes) => BoundaryKind::Opposing,
                 1 => BoundaryKind::SameDirection,
-                2 | 3 if runs_beside_opposing(l, points, lanes) => BoundaryKind::Opposing,
                 2 | 3 => BoundaryKind::RoadEdge,
                 _ => continue,
             };

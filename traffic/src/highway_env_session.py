@@ -16,7 +16,7 @@ SAMPLE_STEP_M = 2.0
 
 
 class Session:
-    def __init__(self, env_id, config_json, seed):
+    def __init__(self, env_id, config_json, seed, ego_driver):
         config = json.loads(config_json)
         # 10 Hz for real: one policy step = simulation_frequency // policy_frequency frames of
         # 1 / simulation_frequency s. 15 / 10 would advance 1/15 s per step.
@@ -27,8 +27,23 @@ class Session:
         self.env.reset(seed=int(seed))
         u = self.env.unwrapped
         self.idle = u.action_type.actions_indexes["IDLE"]
+        if ego_driver == "idm":
+            self._ego_to_idm(u, lane_changes=env_id not in ("intersection-v0",))
         self.names = {}
         self.alive = []  # keeps every named vehicle alive, so id() is never reused within a run
+
+    @staticmethod
+    def _ego_to_idm(u, lane_changes):
+        """The ego drives like the env's other vehicles (IDM + MOBIL) instead of holding its lane and speed
+        blindly; a commanded target speed becomes its desired speed."""
+        from highway_env.vehicle.behavior import IDMVehicle
+
+        old = u.vehicle
+        new = IDMVehicle.create_from(old)
+        new.route = getattr(old, "route", None)
+        new.enable_lane_change = lane_changes
+        u.road.vehicles[u.road.vehicles.index(old)] = new
+        u.controlled_vehicles[0] = new
 
     def _name(self, v):
         u = self.env.unwrapped

@@ -232,11 +232,11 @@ pub(crate) struct HighwaySession {
 
 impl HighwaySession {
     /// `gym.make(env_id, config=...)`, `reset(seed=...)`; `config_json` is a JSON object of overrides.
-    pub fn start(env_id: &str, config_json: &str, seed: u64) -> Result<Self, TrafficError> {
+    pub fn start(env_id: &str, config_json: &str, seed: u64, ego_driver: &str) -> Result<Self, TrafficError> {
         init_python()?;
         Python::attach(|py| -> PyResult<Self> {
             let module = PyModule::from_code(py, &cstring(HIGHWAY_ENV_PY)?, c"highway_env_session.py", c"interplay_highway_env")?;
-            let session = module.getattr("Session")?.call1((env_id, config_json, seed))?;
+            let session = module.getattr("Session")?.call1((env_id, config_json, seed, ego_driver))?;
             Ok(Self { session: session.unbind() })
         })
         .map_err(py_err("highway-env"))

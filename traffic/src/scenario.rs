@@ -61,6 +61,34 @@ pub struct HighwayEnvSpec {
     /// Entries passed to `env.configure` (frequencies are always set to a true 10 Hz).
     #[serde(default)]
     pub config: BTreeMap<String, toml::Value>,
+    /// Who drives the ego: `idm` (the env's IDM + MOBIL, like its other vehicles) or `mdp` (highway-env's
+    /// controlled vehicle holding lane and target speed).
+    #[serde(default = "default_ego_driver")]
+    pub ego_driver: EgoDriver,
+}
+
+/// Who drives a highway-env ego.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EgoDriver {
+    /// IDM + MOBIL, like the env's other vehicles.
+    Idm,
+    /// highway-env's MDPVehicle, always given the IDLE action.
+    Mdp,
+}
+
+impl EgoDriver {
+    /// The name the Python side expects.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Idm => "idm",
+            Self::Mdp => "mdp",
+        }
+    }
+}
+
+fn default_ego_driver() -> EgoDriver {
+    EgoDriver::Idm
 }
 
 /// A scenario of the library (or a user's).

@@ -203,7 +203,7 @@ fn junction_kind(jtype: &str) -> JunctionKind {
     }
 }
 
-/// One stop line at the end of every driving lane that has connections into a junction.
+/// One stop line at the end of every driving lane whose links into a junction stop, yield or are signalled.
 fn stop_lines(edges: &[RawEdge], connections: &[Connection], junction_types: &HashMap<String, String>) -> Vec<StopLine> {
     let mut by_lane: BTreeMap<&str, Vec<&Connection>> = BTreeMap::new();
     for c in connections {
@@ -214,7 +214,8 @@ fn stop_lines(edges: &[RawEdge], connections: &[Connection], junction_types: &Ha
         let Some(jtype) = junction_types.get(&e.to) else { continue };
         for l in e.lanes.iter().filter(|l| l.kind == LaneKind::Driving) {
             let Some(conns) = by_lane.get(l.id.as_str()) else { continue };
-            let control = stop_control(jtype, conns);
+            // A lane with priority over every link has no line to stop at.
+            let Some(control) = stop_control(jtype, conns) else { continue };
             let n = l.shape.len();
             let (a, b) = (l.shape[n - 2], l.shape[n - 1]);
             let len = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-9);
@@ -230,23 +231,23 @@ fn stop_lines(edges: &[RawEdge], connections: &[Connection], junction_types: &Ha
     out
 }
 
-fn stop_control(jtype: &str, conns: &[&Connection]) -> StopControl {
+fn stop_control(jtype: &str, conns: &[&Connection]) -> Option<StopControl> {
     let signals: Vec<&(String, u32)> = conns.iter().filter_map(|c| c.signal.as_ref()).collect();
     if let Some((tls, _)) = signals.first() {
         let mut links: Vec<u32> = signals.iter().map(|(_, i)| *i).collect();
         links.sort_unstable();
         links.dedup();
-        return StopControl::TrafficLight { tls: tls.clone(), links };
+        return Some(StopControl::TrafficLight { tls: tls.clone(), links });
     }
     let has = |r: RightOfWay| conns.iter().any(|c| c.right_of_way == r);
     if jtype == "allway_stop" || has(RightOfWay::AllWayStop) {
-        StopControl::AllWayStop
+        Some(StopControl::AllWayStop)
     } else if has(RightOfWay::Stop) {
-        StopControl::MinorStop
+        Some(StopControl::MinorStop)
     } else if has(RightOfWay::Minor) || has(RightOfWay::Equal) || has(RightOfWay::Zipper) {
-        StopControl::Yield
+        Some(StopControl::Yield)
     } else {
-        StopControl::Priority
+        None
     }
 }
 
@@ -279,8 +280,8 @@ mod tests {
     const NET: &str = r#"<net version="1.20">
   <location netOffset="0.00,0.00"/>
   <edge id=":C_0" function="internal"><lane id=":C_0_0" index="0" speed="6" length="10" shape="98.4,90.0 98.4,110.0"/></edge>
-  <edge id="S2C" from="S" to="C" priority="-1"><lane id="S2C_0" index="0" speed="13.89" length="90" shape="98.4,0.0 98.4,90.0"/></edge>
-  <edge id="C2S" from="C" to="S" priority="-1"><lane id="C2S_0" index="0" speed="13.89" length="90" shape="101.6,90.0 101.6,0.0"/></edge>
+  <edge id="S2C" from="S" to="C" priority="-1"><lane id="S2C_0" index="0" speed="13.89" length="90" shape="101.6,0.0 101.6,90.0"/></edge>
+  <edge id="C2S" from="C" to="S" priority="-1"><lane id="C2S_0" index="0" speed="13.89" length="90" shape="98.4,90.0 98.4,0.0"/></edge>
   <junction id="C" type="allway_stop" x="100" y="100" incLanes="S2C_0" intLanes=":C_0_0" shape="95,90 105,90 105,110 95,110"/>
   <connection from="S2C" to="C2S" fromLane="0" toLane="0" via=":C_0_0" dir="t" state="w"/>
 </net>"#;
@@ -300,14 +301,14 @@ mod tests {
         assert_eq!(map.stop_lines.len(), 1);
         let sl = &map.stop_lines[0];
         assert_eq!((sl.lane.as_str(), &sl.control), ("S2C_0", &StopControl::AllWayStop));
-        assert!((sl.points[0][0] - 96.8).abs() < 1e-9 && (sl.points[1][0] - 100.0).abs() < 1e-9 && sl.points[0][1] == 90.0, "{:?}", sl.points);
+        assert!((sl.points[0][0] - 100.0).abs() < 1e-9 && (sl.points[1][0] - 103.2).abs() < 1e-9 && sl.points[0][1] == 90.0, "{:?}", sl.points);
         assert_eq!(map.connections[0].right_of_way, RightOfWay::AllWayStop);
         assert_eq!(map.connections[0].via.as_deref(), Some(":C_0_0"));
     }
 
     #[test]
     fn malformed_input_names_the_line_and_field() {
-        let err = parse_sumo_net(&NET.replace(r#"shape="98.4,0.0 98.4,90.0""#, r#"shape="98.4,zero 98.4,90.0""#)).unwrap_err();
+        let err = parse_sumo_net(&NET.replace(r#"shape="101.6,0.0 101.6,90.0""#, r#"shape="101.6,zero 101.6,90.0""#)).unwrap_err();
         assert!(err.contains("line 4") && err.contains("S2C_0"), "{err}");
         let err = parse_sumo_net("<net><edge").unwrap_err();
         assert!(err.contains("not valid XML"), "{err}");
