@@ -1,0 +1,53 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- dense_grid: one lane per direction, 50 km/h (30 km/h on the approaches to the right-before-left junctions); priority 3 on the north-south arterial (column 1), 2 on east-west streets, 1 on the other north-south streets. -->
+<edges xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/edges_file.xsd">
+    <edge id="J00_J10" from="J00" to="J10" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J10_J00" from="J10" to="J00" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J00_J01" from="J00" to="J01" priority="1" numLanes="1" speed="8.33"/>
+    <edge id="J01_J00" from="J01" to="J00" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J01_J11" from="J01" to="J11" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J11_J01" from="J11" to="J01" priority="2" numLanes="1" speed="8.33"/>
+    <edge id="J01_J02" from="J01" to="J02" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J02_J01" from="J02" to="J01" priority="1" numLanes="1" speed="8.33"/>
+    <edge id="J02_J12" from="J02" to="J12" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J12_J02" from="J12" to="J02" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J10_J20" from="J10" to="J20" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J20_J10" from="J20" to="J10" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J10_J11" from="J10" to="J11" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="J11_J10" from="J11" to="J10" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="J11_J21" from="J11" to="J21" priority="2" numLanes="1" speed="8.33"/>
+    <edge id="J21_J11" from="J21" to="J11" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J11_J12" from="J11" to="J12" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="J12_J11" from="J12" to="J11" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="J12_J22" from="J12" to="J22" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J22_J12" from="J22" to="J12" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J20_J21" from="J20" to="J21" priority="1" numLanes="1" speed="8.33"/>
+    <edge id="J21_J20" from="J21" to="J20" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J21_J22" from="J21" to="J22" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J22_J21" from="J22" to="J21" priority="1" numLanes="1" speed="8.33"/>
+    <edge id="FS0_J00" from="FS0" to="J00" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J00_FS0" from="J00" to="FS0" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="FN0_J02" from="FN0" to="J02" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J02_FN0" from="J02" to="FN0" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="FW0_J00" from="FW0" to="J00" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J00_FW0" from="J00" to="FW0" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="FE0_J20" from="FE0" to="J20" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J20_FE0" from="J20" to="FE0" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="FS1_J10" from="FS1" to="J10" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="J10_FS1" from="J10" to="FS1" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="FN1_J12" from="FN1" to="J12" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="J12_FN1" from="J12" to="FN1" priority="3" numLanes="1" speed="13.89"/>
+    <edge id="FW1_J01" from="FW1" to="J01" priority="2" numLanes="1" speed="8.33"/>
+    <edge id="J01_FW1" from="J01" to="FW1" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="FE1_J21" from="FE1" to="J21" priority="2" numLanes="1" speed="8.33"/>
+    <edge id="J21_FE1" from="J21" to="FE1" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="FS2_J20" from="FS2" to="J20" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J20_FS2" from="J20" to="FS2" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="FN2_J22" from="FN2" to="J22" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="J22_FN2" from="J22" to="FN2" priority="1" numLanes="1" speed="13.89"/>
+    <edge id="FW2_J02" from="FW2" to="J02" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J02_FW2" from="J02" to="FW2" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="FE2_J22" from="FE2" to="J22" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="J22_FE2" from="J22" to="FE2" priority="2" numLanes="1" speed="13.89"/>
+    <edge id="FS1F_FS1" from="FS1F" to="FS1" priority="1" numLanes="1" speed="13.89"/>
+</edges>

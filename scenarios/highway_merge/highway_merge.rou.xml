@@ -1,0 +1,24 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- highway_merge: random (probability) motorway traffic (~2400 veh/h on two lanes) and
+     ramp traffic (~500 veh/h). Sorted by depart time. -->
+<routes xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/routes_file.xsd">
+    <vType id="ego_car" vClass="passenger" length="4.60" width="1.85" height="1.50" minGap="2.50" accel="2.6" decel="4.5" emergencyDecel="9.0" sigma="0.0" speedFactor="1.0" speedDev="0.0" maxSpeed="36.0" color="1,0,0"/>
+    <vType id="car" vClass="passenger" length="4.50" width="1.80" height="1.45" minGap="2.50" accel="2.6" decel="4.5" emergencyDecel="9.0" sigma="0.5" speedFactor="normc(1.0,0.1,0.8,1.2)" color="0.8,0.8,0.8"/>
+    <vType id="suv" vClass="passenger" length="4.90" width="1.95" height="1.75" minGap="2.50" accel="2.3" decel="4.5" emergencyDecel="9.0" sigma="0.5" speedFactor="normc(1.0,0.1,0.8,1.2)" color="0.2,0.3,0.8"/>
+    <vType id="van" vClass="delivery" length="5.80" width="2.05" height="2.40" minGap="2.50" accel="2.0" decel="4.5" emergencyDecel="8.0" sigma="0.5" speedFactor="normc(0.95,0.1,0.8,1.1)" color="1,1,1"/>
+    <vType id="truck" vClass="truck" length="12.00" width="2.50" height="3.60" minGap="3.00" accel="1.3" decel="4.0" emergencyDecel="7.0" sigma="0.5" maxSpeed="25.0" speedFactor="normc(0.9,0.05,0.8,1.0)" color="0.6,0.4,0.2"/>
+    <vType id="bus" vClass="bus" length="12.00" width="2.55" height="3.20" minGap="3.00" accel="1.2" decel="4.0" emergencyDecel="7.0" sigma="0.5" maxSpeed="22.0" speedFactor="normc(0.9,0.05,0.8,1.0)" color="1,0.8,0"/>
+    <vTypeDistribution id="mix" vTypes="car suv van truck bus" probabilities="0.6 0.2 0.07 0.11 0.02"/>
+
+    <route id="r_main" edges="hw_in acc hw_out"/>
+    <route id="r_ramp" edges="ramp acc hw_out"/>
+
+    <flow id="main" type="mix" begin="0.0" end="3600.0" probability="0.6667" route="r_main" departLane="random" departPos="base" departSpeed="max"/>
+    <flow id="main_fast" type="mix" begin="0.0" end="3600.0" probability="0.1000" route="r_main" departLane="1" departPos="base" departSpeed="max"/>
+    <flow id="onramp" type="mix" begin="0.0" end="3600.0" probability="0.1389" route="r_ramp" departLane="0" departPos="base" departSpeed="max"/>
+
+    <!-- ego: inserted at warmup_s on its own feeder in front of the ramp; merges from the acceleration lane -->
+    <vehicle id="ego" type="ego_car" depart="40.0" departLane="0" departPos="base" departSpeed="max">
+        <route edges="ramp_feed ramp acc hw_out"/>
+    </vehicle>
+</routes>
