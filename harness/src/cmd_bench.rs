@@ -42,18 +42,21 @@ fn bench_traffic(scenario: &str, seed: u64, steps: u64, repeat: u32) -> Result<(
     if spec.backend != traffic::Backend::Sumo {
         bail!("bench traffic: scenario {scenario} is not a SUMO scenario");
     }
-    let (mut bridge, mut python, mut read) = (f64::INFINITY, f64::INFINITY, 0);
+    let (mut bridge, mut python, mut getters, mut read) = (f64::INFINITY, f64::INFINITY, f64::INFINITY, 0);
     for _ in 0..repeat.max(1) {
         let r = SumoSim::bench_reading(&spec, seed, steps)?;
         bridge = bridge.min(r.bridge_s);
         python = python.min(r.python_s);
+        getters = getters.min(r.python_getters_s);
         read = r.actors_read;
     }
     let per = |s: f64| s / read.max(1) as f64 * 1e9;
     println!("bench traffic: {scenario} seed {seed}, {steps} steps, {read} actor states read (best of {repeat})");
     println!("  rust bridge (pyo3)   {:>9.1} ms  {:>7.0} ns/actor", bridge * 1e3, per(bridge));
     println!("  pure-python libsumo  {:>9.1} ms  {:>7.0} ns/actor", python * 1e3, per(python));
-    println!("  ratio bridge/python  {:>9.3}  (overhead {:+.1} %)", bridge / python, (bridge / python - 1.0) * 100.0);
+    println!("    of which getters   {:>9.1} ms  {:>7.0} ns/actor", getters * 1e3, per(getters));
+    println!("  ratio bridge/python  {:>9.3}  (overhead {:+.1} %; target <= +5 %)", bridge / python, (bridge / python - 1.0) * 100.0);
+    println!("  ratio bridge/getters {:>9.3}  (the bridge against Python's getter calls alone, no conversion)", bridge / getters);
     Ok(())
 }
 

@@ -25,7 +25,13 @@ pub struct RenderArgs {
     /// Frame index to render (0 = the end of warm-up).
     #[arg(long, default_value_t = 0)]
     frame: u64,
-    /// Show the whole map instead of the 120 m around the ego.
+    /// Side of the square view around the ego, metres.
+    #[arg(long, default_value_t = 120.0)]
+    range: f64,
+    /// Centre the view on this world point (`X,Y`, metres) instead of the ego.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    center: Option<[f64; 2]>,
+    /// Show the whole map instead of the view around the ego.
     #[arg(long)]
     whole_map: bool,
     /// Image size in pixels (square).
@@ -41,6 +47,9 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     check_output(&a.out)?;
     if a.size < 64 || a.size > 8192 {
         bail!("--size {}: expected 64 to 8192 pixels", a.size);
+    }
+    if !(a.range.is_finite() && a.range > 1.0) {
+        bail!("--range {}: expected more than 1 metre", a.range);
     }
     let (mut sim, label): (Box<dyn TrafficSim>, String) = match &a.trace {
         Some(t) => (Box::new(traffic::ReplaySim::open(t)?), t.display().to_string()),
@@ -61,10 +70,18 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     let opts = if a.whole_map {
         fit_map(sim.map(), a.size, a.size)
     } else {
-        RenderOptions { width_px: a.size, height_px: a.size, metres_per_px: 120.0 / f64::from(a.size), ..RenderOptions::default() }
+        RenderOptions { width_px: a.size, height_px: a.size, metres_per_px: a.range / f64::from(a.size), center: a.center, ..RenderOptions::default() }
     };
     let png = render_scene(sim.map(), &frame, &opts)?;
     traffic::trace::write_atomic(&a.out, &png)?;
     eprintln!("rendered {label} frame {} (t = {:.1} s) to {}", frame.frame, frame.t, a.out.display());
     Ok(())
+}
+
+fn parse_point(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<f64> = s.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| format!("'{s}': {e}; expected X,Y in metres"))?;
+    match parts[..] {
+        [x, y] if x.is_finite() && y.is_finite() => Ok([x, y]),
+        _ => Err(format!("'{s}': expected X,Y in metres")),
+    }
 }

@@ -176,15 +176,15 @@ impl LibSumo {
         Python::attach(|py| self.set_speed.bind(py).call1((id, speed_mps)).map(drop)).map_err(py_err("libsumo"))
     }
 
-    /// Runs a Python snippet with `libsumo` in its globals and returns the value it leaves in `result`
-    /// (the benchmark's pure-Python peer).
-    pub fn run_python(&self, code: &str) -> Result<f64, TrafficError> {
+    /// Runs a Python snippet with `libsumo` in its globals and returns the pair of numbers it leaves in
+    /// `result` (the benchmark's pure-Python peer).
+    pub fn run_python(&self, code: &str) -> Result<(f64, f64), TrafficError> {
         let code = CString::new(code).map_err(|e| TrafficError::Simulation(format!("python snippet: {e}")))?;
-        Python::attach(|py| -> PyResult<f64> {
+        Python::attach(|py| -> PyResult<(f64, f64)> {
             let globals = PyDict::new(py);
             globals.set_item("libsumo", self.module.bind(py))?;
             py.run(&code, Some(&globals), None)?;
-            globals.get_item("result")?.map(|r| r.extract()).unwrap_or(Ok(f64::NAN))
+            globals.get_item("result")?.map(|r| r.extract()).unwrap_or(Ok((f64::NAN, f64::NAN)))
         })
         .map_err(py_err("libsumo"))
     }

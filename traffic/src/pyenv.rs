@@ -80,10 +80,7 @@ pub fn ensure_venv() -> Result<PythonEnv, TrafficError> {
     }
     let parent = venv.parent().unwrap_or(Path::new("."));
     fs::create_dir_all(parent).map_err(|e| TrafficError::io(parent, e))?;
-    let lock_path = parent.join(format!(
-        ".{}.lock",
-        venv.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "venv".into())
-    ));
+    let lock_path = venv.with_extension("lock");
     let lock = File::create(&lock_path).map_err(|e| TrafficError::io(&lock_path, e))?;
     lock.lock().map_err(|e| TrafficError::io(&lock_path, e))?;
     // Another process may have finished the install while we waited for the lock.

@@ -204,8 +204,8 @@ impl SumoSim {
             .replace("@WARMUP@", &(warmup_steps(spec.warmup_s) + 1).to_string())
             .replace("@STEPS@", &steps.to_string())
             .replace("@EGO@", &sim.ego.as_deref().map(|e| format!("{e:?}")).unwrap_or_else(|| "None".into()));
-        let python_s = sim.sim.run_python(&code)?;
-        Ok(ReadingBench { steps, actors_read: actors, bridge_s, python_s })
+        let (python_s, python_getters_s) = sim.sim.run_python(&code)?;
+        Ok(ReadingBench { steps, actors_read: actors, bridge_s, python_s, python_getters_s })
     }
 }
 
@@ -218,11 +218,14 @@ pub struct ReadingBench {
     pub actors_read: u64,
     /// Seconds spent reading through the Rust bridge.
     pub bridge_s: f64,
-    /// Seconds spent reading in the pure-Python loop.
+    /// Seconds the pure-Python loop spent reading and converting (what the bridge does).
     pub python_s: f64,
+    /// Of those, seconds in libsumo's getters alone (a floor no binding can beat).
+    pub python_getters_s: f64,
 }
 
-/// The pure-Python peer: cached bound methods, the same getters, the same conversion, sorted by id.
+/// The pure-Python peer: cached bound methods, the same getters, the same conversion, sorted by id; the
+/// getters are timed apart as well.
 const PYTHON_READ_LOOP: &str = r#"
 import math, time
 libsumo.load(@ARGS@)
@@ -243,21 +246,26 @@ def box(vid, front, angle, length):
     c, s = math.cos(h), math.sin(h)
     return (front[0] - c * length / 2, front[1] - s * length / 2, h)
 total = 0.0
+getters = 0.0
 for _ in range(@STEPS@):
     libsumo.simulationStep()
     t0 = time.perf_counter()
     now = libsumo.simulation.getTime()
-    rows = []
+    raw = []
     for ids, pos, ang, spd, ln, wd, hg, cls in ((v_ids, v_pos, v_ang, v_spd, v_len, v_wid, v_hgt, v_cls), (p_ids, p_pos, p_ang, p_spd, p_len, p_wid, p_hgt, None)):
         for i in ids():
-            front, a, sp = pos(i), ang(i), spd(i)
             d = dims.get(i)
             if d is None:
                 d = dims[i] = (ln(i), wd(i), hg(i), cls(i) if cls else "pedestrian")
-            rows.append((i, box(i, front, a, d[0]), sp, d))
+            raw.append((i, pos(i), ang(i), spd(i), d))
+    states = [(t, tl_state(t)) for t, _ in tls]
+    t1 = time.perf_counter()
+    rows = [(i, box(i, front, a, d[0]), sp, d) for i, front, a, sp, d in raw]
     ego_row = [r for r in rows if r[0] == ego]
     actors = sorted((r for r in rows if r[0] != ego), key=lambda r: r[0])
-    signals = [(t, k, lanes[k], c) for t, lanes in tls for k, c in enumerate(tl_state(t)) if lanes[k]]
-    total += time.perf_counter() - t0
-result = total
+    signals = [(t, k, lanes[k], c) for (t, lanes), (_, st) in zip(tls, states) for k, c in enumerate(st) if lanes[k]]
+    t2 = time.perf_counter()
+    getters += t1 - t0
+    total += t2 - t0
+result = (total, getters)
 "#;
