@@ -89,3 +89,55 @@ fn binary_runs_under_a_bare_environment() {
     let out = ok(out, "record under env -i");
     assert_eq!(read_frames(&out_path).len(), 20, "stderr: {}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// The ego's speed in the last frames of a run commanded to hold `speed`.
+fn commanded_speeds(scenario: &str, speed: &str, frames: u64) -> Vec<f64> {
+    let dir = scratch(&format!("ego_speed_{scenario}"));
+    let out_path = dir.join("t.jsonl");
+    let frames_s = frames.to_string();
+    ok(harness(&["record", scenario, "--seed", "1", "--frames", &frames_s, "--ego-speed", speed, "--out", out_path.to_str().expect("utf-8")]), "record --ego-speed");
+    read_frames(&out_path).iter().rev().take(10).map(|f| f["ego"]["speed"].as_f64().expect("speed")).collect()
+}
+
+#[test]
+fn ego_commands_reach_sumo_and_highway_env() {
+    // 4way_stop's ego departs at 13.9 m/s; commanded to 5 m/s it slows down within a few seconds and holds it.
+    let sumo = commanded_speeds("4way_stop", "5", 80);
+    assert!(sumo.iter().all(|v| (v - 5.0).abs() < 1e-9), "SUMO ego speeds {sumo:?}");
+    // highway-env's ego takes the commanded speed as its desired speed (about 25 m/s uncommanded).
+    let hw = commanded_speeds("hwenv_highway", "10", 150);
+    assert!(hw.iter().all(|v| (v - 10.0).abs() < 0.5), "highway-env ego speeds {hw:?}");
+}
+
+#[test]
+fn a_users_own_sumocfg_runs_as_it_is() {
+    let dir = scratch("user_sumocfg");
+    // The library net exists once any 4way_stop run has built it.
+    record("4way_stop", 1, Some(1), &dir, "warm.jsonl");
+    let cfg = repo().join("scenarios/4way_stop/4way_stop.sumocfg");
+    let out_path = dir.join("user.jsonl");
+    ok(harness(&["record", "--sumocfg", cfg.to_str().expect("utf-8"), "--warmup", "30", "--duration", "5", "--out", out_path.to_str().expect("utf-8")]), "record --sumocfg");
+    let frames = read_frames(&out_path);
+    assert_eq!(frames.len(), 50);
+    assert!((frames[0]["t"].as_f64().expect("t") - 30.0).abs() < 1e-9, "first frame at the end of warm-up: {}", frames[0]["t"]);
+    // No ego named: the first vehicle SUMO lists becomes the ego, and it is not among the actors.
+    let ego = frames[0]["ego"]["id"].as_str().expect("ego id").to_string();
+    assert!(frames.iter().all(|f| f["actors"].as_array().expect("actors").iter().all(|a| a["id"] != ego.as_str())));
+}
+
+#[test]
+fn a_failing_pip_says_why_and_what_to_run() {
+    let dir = scratch("pip_failure");
+    let venv = dir.join("venv");
+    let out = harness_cmd(&["setup"])
+        .env("INTERPLAY_VENV", &venv)
+        .env("PIP_NO_INDEX", "1")
+        .env("PIP_FIND_LINKS", dir.to_str().expect("utf-8"))
+        .output()
+        .expect("start harness");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("creating the Python virtual environment"), "{stderr}");
+    assert!(stderr.contains("could not install the requirements") && stderr.contains("run it yourself") && stderr.contains("pip install -r"), "{stderr}");
+    assert!(!venv.join(".interplay-requirements.sha256").exists(), "a failed install must not look finished");
+}

@@ -23,6 +23,9 @@ pub struct RecordArgs {
     /// Frames to record (default: the scenario's whole duration).
     #[arg(long)]
     frames: Option<u64>,
+    /// Command this target speed to the ego every step, metres per second (default: the simulator drives it).
+    #[arg(long, value_name = "MPS")]
+    ego_speed: Option<f64>,
     /// Trace file to write (JSON Lines); the map goes beside it as `<name>.map.json`.
     #[arg(long)]
     out: PathBuf,
@@ -52,6 +55,10 @@ pub fn record(a: &RecordArgs) -> Result<()> {
     let spec = a.scenario.load()?;
     check_output(&a.out)?;
     let seed = a.seed.unwrap_or(spec.seeds[0]);
+    if let Some(v) = a.ego_speed.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+        bail!("--ego-speed {v}: expected a speed of 0 m/s or more");
+    }
+    let command = EgoCommand { target_speed_mps: a.ego_speed };
     let frames = a.frames.unwrap_or_else(|| spec.num_frames());
     let mut sim = traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?;
     let mut writer = TraceWriter::create(&a.out)?;
@@ -61,7 +68,7 @@ pub fn record(a: &RecordArgs) -> Result<()> {
     bar.set_message(format!("{} seed {seed}", spec.name));
     let (mut written, mut first_t, mut last_t) = (0u64, f64::NAN, f64::NAN);
     while written < frames {
-        let Some(frame) = sim.next_frame(&EgoCommand::default())? else { break };
+        let Some(frame) = sim.next_frame(&command)? else { break };
         if written == 0 {
             first_t = frame.t;
         }
