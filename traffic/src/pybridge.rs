@@ -225,6 +225,9 @@ pub(crate) struct HighwayLane {
     pub line_types: (u8, u8),
 }
 
+/// One row of `Session.read()`: id, x, y, heading, speed, length, width, class name, is-ego.
+type HighwayRow = (String, f64, f64, f64, f64, f64, f64, String, bool);
+
 /// A running highway-env environment at 10 Hz.
 pub(crate) struct HighwaySession {
     session: Py<PyAny>,
@@ -250,8 +253,7 @@ impl HighwaySession {
     /// The env's clock (seconds) and every vehicle.
     pub fn read(&self) -> Result<(f64, Vec<HighwayRaw>), TrafficError> {
         Python::attach(|py| -> PyResult<_> {
-            let (t, rows): (f64, Vec<(String, f64, f64, f64, f64, f64, f64, String, bool)>) =
-                self.session.bind(py).call_method0("read")?.extract()?;
+            let (t, rows): (f64, Vec<HighwayRow>) = self.session.bind(py).call_method0("read")?.extract()?;
             let vehicles = rows
                 .into_iter()
                 .map(|(id, x, y, heading, speed, length, width, kind, is_ego)| HighwayRaw { id, x, y, heading, speed, length, width, kind, is_ego })

@@ -79,10 +79,8 @@ pub fn read_trace(path: &Path) -> Result<Vec<SceneFrame>, TrafficError> {
             continue;
         }
         let frame: SceneFrame = serde_json::from_str(&line).map_err(|e| err(e.to_string()))?;
-        if let Some(prev) = frames.last() {
-            if frame.frame != prev.frame + 1 {
-                return Err(err(format!("frame {} follows frame {}", frame.frame, prev.frame)));
-            }
+        if let Some(prev) = frames.last().filter(|p| frame.frame != p.frame + 1) {
+            return Err(err(format!("frame {} follows frame {}", frame.frame, prev.frame)));
         }
         frames.push(frame);
     }

@@ -308,11 +308,11 @@ mod tests {
 
     #[test]
     fn malformed_input_names_the_line_and_field() {
-        let err = parse_sumo_net(&NET.replace(r#"shape="101.6,0.0 101.6,90.0""#, r#"shape="101.6,zero 101.6,90.0""#)).unwrap_err();
+        let err = parse_sumo_net(&NET.replace(r#"shape="101.6,0.0 101.6,90.0""#, r#"shape="101.6,zero 101.6,90.0""#)).expect_err("bad number");
         assert!(err.contains("line 4") && err.contains("S2C_0"), "{err}");
-        let err = parse_sumo_net("<net><edge").unwrap_err();
+        let err = parse_sumo_net("<net><edge").expect_err("truncated");
         assert!(err.contains("not valid XML"), "{err}");
-        let err = parse_sumo_net("<routes/>").unwrap_err();
+        let err = parse_sumo_net("<routes/>").expect_err("wrong root");
         assert!(err.contains("<net>"), "{err}");
     }
 }
