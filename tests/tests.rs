@@ -5,5 +5,6 @@ mod util;
 
 mod bad_input;
 mod determinism;
+mod eval;
 mod scenarios;
 mod sumo_fcd;

@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, HashMap};
 use scene::{LaneKind, MapElements, OrientedBox, SceneFrame, StopControl, StopLine, wrap_angle};
 use serde::Serialize;
 
-use crate::geometry::{bounds, boxes_overlap, point_in_polygon};
+use crate::geometry::{bounds, point_in_polygon};
 
 /// A stop line "is reached" when the front bumper is this close before it, metres.
 const STOP_WINDOW_M: f64 = 3.0;
@@ -76,7 +76,7 @@ pub fn analyze(frames: &[SceneFrame], map: &MapElements) -> InteractionStats {
         stats.peak_simultaneous = stats.peak_simultaneous.max(present.len());
         for a in 0..present.len() {
             for b in a + 1..present.len() {
-                stats.box_overlaps += u32::from(boxes_overlap(&present[a], &present[b], OVERLAP_MARGIN_M));
+                stats.box_overlaps += u32::from(overlap_deeper_than(&present[a], &present[b], OVERLAP_MARGIN_M));
             }
         }
     }
@@ -110,6 +110,12 @@ pub fn analyze(frames: &[SceneFrame], map: &MapElements) -> InteractionStats {
         stats.merges += merges;
     }
     stats
+}
+
+/// Boxes interpenetrating by more than `margin_m` (bounding circles first, then the separating-axis test).
+fn overlap_deeper_than(a: &OrientedBox, b: &OrientedBox, margin_m: f64) -> bool {
+    let reach = metrics::bounding_radius(a) + metrics::bounding_radius(b);
+    (a.x - b.x).hypot(a.y - b.y) < reach && metrics::separation(a, b) < -margin_m
 }
 
 fn inside_bounds(p: scene::Point2, b: &[f64; 4]) -> bool {

@@ -1,12 +1,15 @@
 //! `harness`: the interplay command line. `main` only parses, dispatches and maps errors to exit codes.
 
 mod cmd_bench;
+mod cmd_eval;
 mod cmd_record;
 mod cmd_render;
 mod font;
 mod geometry;
 mod interaction;
+mod plot;
 mod render;
+mod results;
 mod scenario_arg;
 
 use std::process::ExitCode;
@@ -29,6 +32,8 @@ enum Command {
     Render(cmd_render::RenderArgs),
     /// Interaction statistics of a recorded trace (stops at stop lines, yielding, braking, lane changes).
     Inspect(cmd_record::InspectArgs),
+    /// Recompute metrics.json (and its plots) from any frames.jsonl.
+    Eval(cmd_eval::EvalArgs),
     /// Benchmarks, each beside its peer, printing both and the ratio.
     Bench(cmd_bench::BenchArgs),
     /// Create (if needed) the project's Python environment and print where it is.
@@ -43,6 +48,7 @@ fn main() -> ExitCode {
         Command::Record(a) => cmd_record::record(&a),
         Command::Render(a) => cmd_render::render(&a),
         Command::Inspect(a) => cmd_record::inspect(&a),
+        Command::Eval(a) => cmd_eval::eval(&a),
         Command::Bench(a) => cmd_bench::bench(&a),
         Command::Setup(a) => cmd_bench::setup(&a),
         Command::Scenarios => scenario_arg::list(),

@@ -1,0 +1,174 @@
+//! Line charts as PNG (PR curves, collision rate against recall, L2 against horizon), drawn with tiny-skia
+//! and the built-in bitmap font, so pictures need no plotting library or font file.
+
+use tiny_skia::{Color, LineCap, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+
+use crate::font::{draw_text, text_width};
+
+/// One named series of (x, y) points, drawn as a polyline with markers.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points in data units, drawn in order.
+    pub points: Vec<(f64, f64)>,
+    /// RGB colour.
+    pub rgb: [u8; 3],
+}
+
+/// A chart: title, axis labels, axis ranges in data units, series.
+#[derive(Debug, Clone)]
+pub struct Chart {
+    /// Title line.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// x range; `None` fits the data.
+    pub x_range: Option<(f64, f64)>,
+    /// y range; `None` fits the data (from 0).
+    pub y_range: Option<(f64, f64)>,
+    /// The series.
+    pub series: Vec<Series>,
+}
+
+/// Colours for series, in order.
+pub const PALETTE: [[u8; 3]; 6] = [[31, 119, 180], [214, 39, 40], [44, 160, 44], [255, 127, 14], [148, 103, 189], [127, 127, 127]];
+
+const W: u32 = 720;
+const H: u32 = 480;
+const LEFT: f32 = 70.0;
+const RIGHT: f32 = 20.0;
+const TOP: f32 = 58.0;
+const BOTTOM: f32 = 50.0;
+
+fn rgb(c: [u8; 3]) -> Color {
+    Color::from_rgba8(c[0], c[1], c[2], 255)
+}
+
+fn data_range(chart: &Chart) -> ((f64, f64), (f64, f64)) {
+    let finite = || chart.series.iter().flat_map(|s| s.points.iter()).filter(|(x, y)| x.is_finite() && y.is_finite());
+    let fit = |vals: Vec<f64>, from_zero: bool| {
+        let lo = if from_zero { 0f64 } else { vals.iter().copied().fold(f64::INFINITY, f64::min) };
+        let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        match (lo.is_finite(), hi.is_finite()) {
+            (true, true) if hi > lo => (lo, hi + (hi - lo) * 0.05),
+            (true, true) => (lo, lo + 1.0),
+            _ => (0.0, 1.0),
+        }
+    };
+    let x = chart.x_range.unwrap_or_else(|| fit(finite().map(|p| p.0).collect(), false));
+    let y = chart.y_range.unwrap_or_else(|| fit(finite().map(|p| p.1).collect(), true));
+    (x, y)
+}
+
+/// A "nice" tick step for a span: 1, 2 or 5 times a power of ten, about five ticks.
+fn tick_step(span: f64) -> f64 {
+    let raw = span / 5.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag)
+}
+
+/// Draws the chart; returns PNG bytes.
+pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
+    let mut pm = Pixmap::new(W, H).ok_or("cannot allocate the chart")?;
+    pm.fill(Color::WHITE);
+    let ((x0, x1), (y0, y1)) = data_range(chart);
+    let (pw, ph) = (W as f32 - LEFT - RIGHT, H as f32 - TOP - BOTTOM);
+    let px = |x: f64| LEFT + ((x - x0) / (x1 - x0)) as f32 * pw;
+    let py = |y: f64| TOP + ph - ((y - y0) / (y1 - y0)) as f32 * ph;
+    let black = Color::from_rgba8(40, 40, 40, 255);
+    let grid = Color::from_rgba8(225, 225, 225, 255);
+    let line = |pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), c: Color, w: f32| {
+        let mut pb = PathBuilder::new();
+        pb.move_to(a.0, a.1);
+        pb.line_to(b.0, b.1);
+        if let Some(path) = pb.finish() {
+            let mut paint = Paint::default();
+            paint.set_color(c);
+            paint.anti_alias = true;
+            pm.stroke_path(&path, &paint, &Stroke { width: w, line_cap: LineCap::Round, ..Stroke::default() }, Transform::identity(), None);
+        }
+    };
+    for (lo, hi, vertical) in [(x0, x1, true), (y0, y1, false)] {
+        let step = tick_step(hi - lo);
+        let mut v = (lo / step).ceil() * step;
+        while v <= hi + step * 1e-9 {
+            let label = if step >= 1.0 { format!("{v:.0}") } else { format!("{v:.*}", (-step.log10().floor()) as usize) };
+            if vertical {
+                line(&mut pm, (px(v), TOP), (px(v), TOP + ph), grid, 1.0);
+                draw_text(&mut pm, px(v) - text_width(&label, 1.5) / 2.0, TOP + ph + 8.0, &label, 1.5, black);
+            } else {
+                line(&mut pm, (LEFT, py(v)), (LEFT + pw, py(v)), grid, 1.0);
+                draw_text(&mut pm, LEFT - 8.0 - text_width(&label, 1.5), py(v) - 5.0, &label, 1.5, black);
+            }
+            v += step;
+        }
+    }
+    line(&mut pm, (LEFT, TOP + ph), (LEFT + pw, TOP + ph), black, 1.5);
+    line(&mut pm, (LEFT, TOP), (LEFT, TOP + ph), black, 1.5);
+    draw_text(&mut pm, LEFT, 8.0, &chart.title, 2.0, black);
+    draw_text(&mut pm, LEFT + pw / 2.0 - text_width(&chart.x_label, 1.5) / 2.0, H as f32 - 20.0, &chart.x_label, 1.5, black);
+    draw_text(&mut pm, 8.0, TOP - 22.0, &chart.y_label, 1.5, black);
+    for (i, s) in chart.series.iter().enumerate() {
+        let c = rgb(s.rgb);
+        let pts: Vec<(f32, f32)> = s.points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).map(|&(x, y)| (px(x), py(y))).collect();
+        for w in pts.windows(2) {
+            line(&mut pm, w[0], w[1], c, 2.0);
+        }
+        if pts.len() <= 40 {
+            for p in &pts {
+                if let Some(r) = Rect::from_xywh(p.0 - 3.0, p.1 - 3.0, 6.0, 6.0) {
+                    let mut paint = Paint::default();
+                    paint.set_color(c);
+                    pm.fill_rect(r, &paint, Transform::identity(), None);
+                }
+            }
+        }
+        let ly = TOP + 10.0 + i as f32 * 16.0;
+        line(&mut pm, (LEFT + pw - 150.0, ly + 4.0), (LEFT + pw - 130.0, ly + 4.0), c, 3.0);
+        draw_text(&mut pm, LEFT + pw - 124.0, ly, &s.label, 1.5, black);
+    }
+    pm.encode_png().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_steps_are_round() {
+        assert_eq!(tick_step(1.0), 0.2);
+        assert_eq!(tick_step(3.0), 1.0);
+        assert_eq!(tick_step(600.0), 200.0);
+    }
+
+    #[test]
+    fn a_series_is_drawn_where_its_data_is() {
+        let chart = Chart {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            x_range: Some((0.0, 1.0)),
+            y_range: Some((0.0, 1.0)),
+            series: vec![Series { label: "s".into(), points: vec![(0.0, 0.5), (1.0, 0.5)], rgb: [255, 0, 0] }],
+        };
+        let png = render_chart(&chart).expect("renders");
+        let pm = Pixmap::decode_png(&png).expect("decodes");
+        // The horizontal line y = 0.5 crosses the middle of the plot area.
+        let (x, y) = ((LEFT + (W as f32 - LEFT - RIGHT) * 0.3) as u32, (TOP + (H as f32 - TOP - BOTTOM) * 0.5) as u32);
+        let p = pm.pixel(x, y).expect("inside");
+        assert!(p.red() > 200 && p.green() < 80, "pixel at the series: {p:?}");
+        let q = pm.pixel(x, (TOP + 5.0) as u32 + 60).expect("inside");
+        assert!(q.red() > 200 && q.green() > 200, "background above the series: {q:?}");
+    }
+
+    #[test]
+    fn empty_and_non_finite_data_render() {
+        let mut chart = Chart { title: "".into(), x_label: "".into(), y_label: "".into(), x_range: None, y_range: None, series: vec![] };
+        assert!(render_chart(&chart).is_ok());
+        chart.series.push(Series { label: "nan".into(), points: vec![(f64::NAN, 1.0), (1.0, f64::INFINITY)], rgb: [0, 0, 0] });
+        assert!(render_chart(&chart).is_ok());
+    }
+}
