@@ -6,5 +6,6 @@ mod util;
 mod bad_input;
 mod determinism;
 mod eval;
+mod generate;
 mod scenarios;
 mod sumo_fcd;

@@ -2,6 +2,7 @@
 
 mod cmd_bench;
 mod cmd_eval;
+mod cmd_generate;
 mod cmd_record;
 mod cmd_render;
 mod font;
@@ -32,6 +33,11 @@ enum Command {
     Render(cmd_render::RenderArgs),
     /// Interaction statistics of a recorded trace (stops at stop lines, yielding, braking, lane changes).
     Inspect(cmd_record::InspectArgs),
+    /// Generate a synthetic training set (LiDAR points, labels, tracks, map rasters, poses).
+    Generate(cmd_generate::GenerateArgs),
+    /// One sequence of `generate` (run by it in a child process).
+    #[command(hide = true)]
+    GenerateSequence(cmd_generate::SequenceArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Benchmarks, each beside its peer, printing both and the ratio.
@@ -49,6 +55,8 @@ fn main() -> ExitCode {
         Command::Render(a) => cmd_render::render(&a),
         Command::Inspect(a) => cmd_record::inspect(&a),
         Command::Eval(a) => cmd_eval::eval(&a),
+        Command::Generate(a) => cmd_generate::generate(&a),
+        Command::GenerateSequence(a) => cmd_generate::generate_sequence(&a),
         Command::Bench(a) => cmd_bench::bench(&a),
         Command::Setup(a) => cmd_bench::setup(&a),
         Command::Scenarios => scenario_arg::list(),

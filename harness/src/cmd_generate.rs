@@ -1,0 +1,209 @@
+//! `harness generate`: the synthetic training set (layout in `sensor_sim::dataset`). Each (scenario, seed) is
+//! one sequence, generated in its own process (libsumo runs one simulation per process), several at a time;
+//! finished sequences are skipped on a rerun, so an interrupted generation resumes.
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use scene::{EgoCommand, SceneFrame};
+use sensor_sim::dataset::{DatasetDir, SequenceInfo, sample_id, sequence_name};
+use sensor_sim::{BevGrid, EgoFromLidar, FlatGround, LidarProfile, MAP_CHANNELS, MapRasterizer, SweepHistory, cast_sweep, frame_labels, openpcdet_class};
+use traffic::ScenarioSpec;
+
+/// Arguments of `harness generate`.
+#[derive(Args, Debug)]
+pub struct GenerateArgs {
+    /// Scenarios, comma-separated (library names or folders).
+    #[arg(long, value_delimiter = ',', required = true)]
+    scenario: Vec<String>,
+    /// Seeds: `1-20`, `1,2,5` or a mix (`1-3,7`). Seeds in a scenario's evaluation `seeds` go to `val`, the
+    /// rest to `train`.
+    #[arg(long)]
+    seeds: String,
+    /// Frames per sequence (at most the scenario's duration).
+    #[arg(long)]
+    frames: u64,
+    /// LiDAR profile: `hdl64`, `hdl32` or a profile TOML file.
+    #[arg(long, default_value = "hdl64")]
+    lidar: String,
+    /// BEV grid preset of the labels' `in_grid` and the map rasters: `cpu`, `paper_hdl64`, `paper_hdl32`.
+    #[arg(long, default_value = "cpu")]
+    grid: String,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Sequences generated at once, each in its own process.
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+}
+
+/// Arguments of the hidden `harness generate-sequence` (one sequence, run by `generate` in a child process).
+#[derive(Args, Debug)]
+pub struct SequenceArgs {
+    #[arg(long)]
+    scenario: String,
+    #[arg(long)]
+    seed: u64,
+    #[arg(long)]
+    frames: u64,
+    #[arg(long)]
+    lidar: String,
+    #[arg(long)]
+    grid: String,
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Parses `1-20`, `1,2,5`, `1-3,7`.
+pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
+    let mut out = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let num = |v: &str| v.trim().parse::<u64>().with_context(|| format!("--seeds {s}: '{v}' is not a seed"));
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (num(a)?, num(b)?);
+                if a > b {
+                    bail!("--seeds {s}: range {a}-{b} is empty");
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(num(part)?),
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    if out.is_empty() {
+        bail!("--seeds {s}: no seed given");
+    }
+    Ok(out)
+}
+
+fn grid_preset(name: &str) -> Result<BevGrid> {
+    BevGrid::preset(name).with_context(|| format!("--grid {name}: unknown preset (cpu, paper_hdl64, paper_hdl32)"))
+}
+
+/// `harness generate`.
+pub fn generate(a: &GenerateArgs) -> Result<()> {
+    let seeds = parse_seeds(&a.seeds)?;
+    let profile = LidarProfile::resolve(&a.lidar)?;
+    let grid = grid_preset(&a.grid)?;
+    if a.frames == 0 {
+        bail!("--frames 0: nothing to generate");
+    }
+    let specs: Vec<ScenarioSpec> = a.scenario.iter().map(|s| ScenarioSpec::resolve(s)).collect::<Result<_, _>>()?;
+    let dir = DatasetDir::create(&a.out).with_context(|| format!("--out {}", a.out.display()))?;
+    let todo: Vec<(String, u64)> = specs
+        .iter()
+        .flat_map(|s| seeds.iter().map(move |&seed| (s.name.clone(), seed)))
+        .filter(|(name, seed)| !dir.is_done(&sequence_name(name, *seed)))
+        .collect();
+    let total = specs.len() * seeds.len();
+    eprintln!("generate: {} of {total} sequences to do ({} done already) into {}", todo.len(), total - todo.len(), a.out.display());
+    let bar = ProgressBar::new(todo.len() as u64 * a.frames).with_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames {per_sec} eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let exe = std::env::current_exe().context("locating the harness binary")?;
+    let mut failures = Vec::new();
+    for batch in todo.chunks(a.jobs.max(1)) {
+        let mut children = Vec::new();
+        for (scenario, seed) in batch {
+            let scenario_arg = specs.iter().find(|s| &s.name == scenario).map(|s| s.dir.to_string_lossy().into_owned()).unwrap_or_else(|| scenario.clone());
+            let child = Command::new(&exe)
+                .args(["generate-sequence", "--scenario", &scenario_arg, "--seed", &seed.to_string(), "--frames", &a.frames.to_string(), "--lidar", &a.lidar, "--grid", &a.grid])
+                .arg("--out")
+                .arg(&a.out)
+                .stdin(Stdio::null())
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .context("starting a generate-sequence process")?;
+            children.push((sequence_name(scenario, *seed), child));
+        }
+        bar.set_message(children.iter().map(|c| c.0.as_str()).collect::<Vec<_>>().join(" "));
+        let mut readers = Vec::new();
+        for (name, child) in &mut children {
+            let stdout = child.stdout.take();
+            let bar = bar.clone();
+            readers.push((name.clone(), std::thread::spawn(move || {
+                if let Some(out) = stdout {
+                    for _ in BufReader::new(out).lines().map_while(Result::ok) {
+                        bar.inc(1);
+                    }
+                }
+            })));
+        }
+        for ((name, mut child), (_, reader)) in children.into_iter().zip(readers) {
+            let _ = reader.join();
+            let stderr = child.stderr.take().map(|e| std::io::read_to_string(e).unwrap_or_default()).unwrap_or_default();
+            let status = child.wait().context("waiting for a generate-sequence process")?;
+            if !status.success() {
+                bar.println(format!("sequence {name} failed ({status}): {}", stderr.trim()));
+                failures.push(name);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let manifest = dir.write_manifest(specs.iter().map(|s| s.name.clone()).collect(), serde_json::to_value(&profile)?, grid, &MAP_CHANNELS)?;
+    eprintln!(
+        "generate: {} sequences complete, {} train / {} val samples in {}",
+        manifest.sequences.len(),
+        manifest.counts.train,
+        manifest.counts.val,
+        a.out.display()
+    );
+    if !failures.is_empty() {
+        bail!("{} sequence(s) failed: {}; rerun the same command to retry only those", failures.len(), failures.join(", "));
+    }
+    Ok(())
+}
+
+/// `harness generate-sequence`: one sequence, prints one line per frame written (the parent's progress).
+pub fn generate_sequence(a: &SequenceArgs) -> Result<()> {
+    let spec = ScenarioSpec::resolve(&a.scenario)?;
+    let profile = LidarProfile::resolve(&a.lidar)?;
+    let grid = grid_preset(&a.grid)?;
+    let dir = DatasetDir::create(&a.out)?;
+    let name = sequence_name(&spec.name, a.seed);
+    let mut sim = traffic::open(&spec, a.seed).with_context(|| format!("opening {} with seed {}", spec.name, a.seed))?;
+    let rasterizer = MapRasterizer::new(sim.map());
+    let m = profile.mount;
+    let mount = EgoFromLidar::new(m.x_m, m.y_m, m.z_m, m.yaw_deg.to_radians());
+    // Labels look 3 s ahead: simulate that much beyond the last labelled frame.
+    let wanted = a.frames.min(spec.num_frames());
+    let mut frames: Vec<SceneFrame> = Vec::new();
+    while (frames.len() as u64) < wanted + sensor_sim::FUTURE_STEPS as u64 {
+        match sim.next_frame(&EgoCommand::default())? {
+            Some(f) => frames.push(f),
+            None => break,
+        }
+    }
+    let labelled = (frames.len() as u64).min(wanted);
+    let mut history = SweepHistory::for_grid(&grid);
+    let mut poses = Vec::with_capacity(labelled as usize);
+    let ground = FlatGround(0.0);
+    for k in 0..labelled as usize {
+        let frame = &frames[k];
+        let prev = k.checked_sub(1).map(|p| &frames[p]);
+        history.push(cast_sweep(&profile, prev, frame, &[], a.seed));
+        let labels = frame_labels(&frames, k, &history, &grid, &mount, &ground)?;
+        let lines: Vec<String> = labels.actors.iter().filter(|l| l.visible && l.in_grid).map(|l| l.bbox.label_line(openpcdet_class(l.class))).collect();
+        let raster = rasterizer.rasterize(&grid, frame.ego.pose(), &mount, &frame.signals)?;
+        let points = history.current().map(|s| s.points.as_slice()).unwrap_or_default();
+        let id = sample_id(&name, frame.frame);
+        dir.write_frame(&id, points, &lines, &serde_json::to_vec(&labels)?, (&raster.shape, &raster.data))?;
+        let w = mount.world_from_lidar(frame.ego.pose());
+        let z = ground.0 + mount.z_m;
+        poses.push([w.cos, -w.sin, 0.0, w.tx, w.sin, w.cos, 0.0, w.ty, 0.0, 0.0, 1.0, z]);
+        println!("{id}");
+    }
+    if labelled == 0 {
+        bail!("{name}: the simulation produced no frame");
+    }
+    let split = if spec.seeds.contains(&a.seed) { "val" } else { "train" };
+    dir.finish_sequence(&SequenceInfo { name, scenario: spec.name.clone(), seed: a.seed, frames: labelled, split: split.into() }, &poses)?;
+    Ok(())
+}

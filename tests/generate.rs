@@ -1,0 +1,113 @@
+//! `harness generate`: a set of two scenarios that numpy reads as DESIGN.md says, resumable, deterministic;
+//! bad input refused before anything is written.
+
+use std::fs;
+use std::process::Command;
+
+use crate::util::{harness, ok, scratch};
+
+fn generate(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let out = dir.to_str().expect("utf-8");
+    let mut args = vec!["generate", "--scenario", "unprotected_left,hwenv_highway", "--seeds", "1,7", "--frames", "12", "--out", out];
+    args.extend(extra);
+    harness(&args)
+}
+
+#[test]
+fn a_two_scenario_set_loads_with_numpy_and_resumes() {
+    let dir = scratch("generate_set");
+    let set = dir.join("set");
+    let first = ok(generate(&set, &["--lidar", "hdl32"]), "generate");
+    assert!(String::from_utf8_lossy(&first.stderr).contains("4 of 4 sequences to do"), "{}", String::from_utf8_lossy(&first.stderr));
+    // Seeds in a scenario's evaluation seeds (1) go to val, the others (7) to train.
+    let train = fs::read_to_string(set.join("ImageSets/train.txt")).expect("train.txt");
+    let val = fs::read_to_string(set.join("ImageSets/val.txt")).expect("val.txt");
+    assert_eq!(train.lines().count(), 24, "{train}");
+    assert_eq!(val.lines().count(), 24, "{val}");
+    assert!(train.lines().all(|l| l.contains("_s0007_")) && val.lines().all(|l| l.contains("_s0001_")));
+    // numpy, from the project's venv, reads every file as the layout says.
+    let setup = ok(harness(&["setup"]), "setup");
+    let paths: serde_json::Value = serde_json::from_slice(&setup.stdout).expect("setup JSON");
+    let check = r#"
+import json, sys, numpy as np, pathlib
+root = pathlib.Path(sys.argv[1])
+m = json.loads((root / "manifest.json").read_text())
+ids = (root / "ImageSets/train.txt").read_text().split() + (root / "ImageSets/val.txt").read_text().split()
+labels = 0
+for i in ids:
+    p = np.load(root / "points" / f"{i}.npy")
+    assert p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 4 and p.shape[0] > 1000, (i, p.dtype, p.shape)
+    assert np.isfinite(p).all() and (p[:, 3] >= 0).all() and (p[:, 3] <= 1).all(), i
+    mp = np.load(root / "maps" / f"{i}.npy")
+    assert mp.dtype == np.uint8 and mp.shape[0] == len(m["map_channels"]) and set(np.unique(mp)) <= {0, 1}, (i, mp.shape)
+    for line in (root / "labels" / f"{i}.txt").read_text().splitlines():
+        f = line.split()
+        assert len(f) == 8 and f[7] in ("Vehicle", "Cyclist", "Pedestrian"), line
+        x, y, z, dx, dy, dz, h = map(float, f[:7])
+        assert dx > 0 and dy > 0 and dz > 0, line
+        labels += 1
+    t = json.loads((root / "tracks" / f"{i}.json").read_text())
+    assert len(t["actors"]) >= 0
+for s in m["sequences"]:
+    poses = np.loadtxt(root / "poses" / f"{s['name']}.txt").reshape(-1, 12)
+    assert poses.shape[0] == s["frames"], s
+print(len(ids), labels)
+"#;
+    let out = Command::new(paths["python"].as_str().expect("python")).args(["-c", check]).arg(&set).output().expect("run python");
+    assert!(out.status.success(), "numpy check failed: {}", String::from_utf8_lossy(&out.stderr));
+    let counts = String::from_utf8_lossy(&out.stdout);
+    let labels: u64 = counts.split_whitespace().nth(1).and_then(|v| v.parse().ok()).expect("label count");
+    assert!(labels >= 10, "only {labels} labelled boxes in 48 frames: {counts}");
+    // Rerun: everything is done, nothing regenerated.
+    let again = ok(generate(&set, &["--lidar", "hdl32"]), "generate again");
+    assert!(String::from_utf8_lossy(&again.stderr).contains("0 of 4 sequences to do"), "{}", String::from_utf8_lossy(&again.stderr));
+    // An interrupted sequence (marker gone) is generated again, bit for bit the same.
+    let sample = set.join("points/unprotected_left_s0007_000005.npy");
+    let before = fs::read(&sample).expect("sample");
+    fs::remove_file(set.join("done/unprotected_left_s0007.json")).expect("remove marker");
+    fs::remove_file(&sample).expect("remove sample");
+    let third = ok(generate(&set, &["--lidar", "hdl32"]), "generate resume");
+    assert!(String::from_utf8_lossy(&third.stderr).contains("1 of 4 sequences to do"), "{}", String::from_utf8_lossy(&third.stderr));
+    assert_eq!(fs::read(&sample).expect("regenerated"), before, "regenerated sample differs");
+}
+
+fn expect_refusal(name: &str, extra: &[&str], phrase: &str) {
+    let dir = scratch(name);
+    let set = dir.join("set");
+    let mut args = vec!["generate", "--scenario", "4way_stop", "--out", set.to_str().expect("utf-8")];
+    args.extend(extra);
+    if !extra.contains(&"--seeds") {
+        args.extend(["--seeds", "1"]);
+    }
+    let out = harness(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
+    assert!(stderr.contains(phrase) && !stderr.contains("panicked"), "{name}: {stderr}");
+    assert!(!set.join("manifest.json").exists(), "{name}: wrote a manifest");
+}
+
+#[test]
+fn bad_generate_input_is_refused() {
+    expect_refusal("gen_bad_lidar", &["--frames", "2", "--lidar", "hdl128"], "hdl128");
+    expect_refusal("gen_zero_frames", &["--frames", "0"], "--frames 0");
+    expect_refusal("gen_bad_grid", &["--frames", "2", "--grid", "huge"], "--grid huge");
+    expect_refusal("gen_bad_seeds", &["--frames", "2", "--seeds", "9-3"], "range 9-3 is empty");
+    let dir = scratch("gen_bad_profile");
+    let profile = dir.join("zero.toml");
+    let hdl64 = fs::read_to_string(crate::util::repo().join("sensor_sim/profiles/hdl64.toml")).expect("hdl64.toml");
+    let start = hdl64.find("elevations_deg").expect("elevations");
+    let end = start + hdl64[start..].find(']').expect("end of table") + 1;
+    fs::write(&profile, format!("{}elevations_deg = []{}", &hdl64[..start], &hdl64[end..])).expect("write");
+    expect_refusal("gen_zero_beams", &["--frames", "2", "--lidar", profile.to_str().expect("utf-8")], "zero.toml");
+}
+
+#[test]
+fn an_unwritable_output_folder_is_refused() {
+    let dir = scratch("gen_unwritable");
+    let blocker = dir.join("file");
+    fs::write(&blocker, b"not a folder").expect("write");
+    let out = harness(&["generate", "--scenario", "4way_stop", "--seeds", "1", "--frames", "2", "--out", blocker.join("set").to_str().expect("utf-8")]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("--out") && !stderr.contains("panicked"), "{stderr}");
+}
