@@ -28,12 +28,26 @@ enum BenchWhat {
         #[arg(long, default_value_t = 3)]
         repeat: u32,
     },
+    /// Ray casting of one sweep through sensor_sim vs Open3D's RaycastingScene, same scene and rays, 2 threads
+    /// each; checks that both see the same hits.
+    Lidar {
+        /// LiDAR profiles to cast, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "hdl64,hdl32")]
+        profile: Vec<String>,
+        /// Timed casts per side (the best is reported).
+        #[arg(long, default_value_t = 10)]
+        repeat: u32,
+        /// Seed of the benchmark scene (ground, 50 cars, 6 buildings).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
 }
 
 /// `harness bench`.
 pub fn bench(a: &BenchArgs) -> Result<()> {
     match &a.what {
         BenchWhat::Traffic { scenario, seed, steps, repeat } => bench_traffic(scenario, *seed, *steps, *repeat),
+        BenchWhat::Lidar { profile, repeat, seed } => crate::bench_lidar::bench_lidar(profile, *repeat, *seed),
     }
 }
 

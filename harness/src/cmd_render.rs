@@ -34,6 +34,13 @@ pub struct RenderArgs {
     /// Show the whole map instead of the view around the ego.
     #[arg(long)]
     whole_map: bool,
+    /// Draw what this LiDAR profile sees (`hdl64`, `hdl32` or a profile file) over the ego-centric map raster,
+    /// instead of the vector map.
+    #[arg(long)]
+    lidar: Option<String>,
+    /// BEV grid of the sensor view (with --lidar): `cpu`, `paper_hdl64`, `paper_hdl32`.
+    #[arg(long, default_value = "cpu")]
+    grid: String,
     /// Image size in pixels (square).
     #[arg(long, default_value_t = 1000)]
     size: u32,
@@ -59,14 +66,28 @@ pub fn render(a: &RenderArgs) -> Result<()> {
             (traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?, format!("{} seed {seed}", spec.name))
         }
     };
-    let mut frame = None;
+    let (mut prev, mut frame) = (None, None);
     for _ in 0..=a.frame {
+        prev = frame.take();
         frame = sim.next_frame(&EgoCommand::default())?;
         if frame.is_none() {
             bail!("{label}: the run has fewer than {} frames", a.frame + 1);
         }
     }
     let frame = frame.context("no frame")?;
+    if let Some(lidar) = &a.lidar {
+        let profile = sensor_sim::LidarProfile::resolve(lidar)?;
+        let grid = sensor_sim::BevGrid::preset(&a.grid).with_context(|| format!("--grid {}: unknown preset (cpu, paper_hdl64, paper_hdl32)", a.grid))?;
+        let m = profile.mount;
+        let mount = sensor_sim::EgoFromLidar::new(m.x_m, m.y_m, m.z_m, m.yaw_deg.to_radians());
+        let sweep = sensor_sim::cast_sweep(&profile, prev.as_ref(), &frame, &[], a.seed.unwrap_or(1));
+        let raster = sensor_sim::MapRasterizer::new(sim.map()).rasterize(&grid, frame.ego.pose(), &mount, &frame.signals)?;
+        let title = format!("{label}  frame {}  t={:.1} s  {}: {} points", frame.frame, frame.t, profile.name, sweep.points.len());
+        let png = crate::render_lidar::render_sensor_view(&grid, &raster.data, &sweep, m.z_m, &title).map_err(anyhow::Error::msg)?;
+        traffic::trace::write_atomic(&a.out, &png)?;
+        eprintln!("rendered {title} to {}", a.out.display());
+        return Ok(());
+    }
     let opts = if a.whole_map {
         fit_map(sim.map(), a.size, a.size)
     } else {

@@ -1,5 +1,6 @@
 //! `harness`: the interplay command line. `main` only parses, dispatches and maps errors to exit codes.
 
+mod bench_lidar;
 mod cmd_bench;
 mod cmd_eval;
 mod cmd_generate;
@@ -10,6 +11,7 @@ mod geometry;
 mod interaction;
 mod plot;
 mod render;
+mod render_lidar;
 mod results;
 mod scenario_arg;
 

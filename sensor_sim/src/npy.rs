@@ -1,5 +1,4 @@
-//! NumPy `.npy` files (format 1.0), the two dtypes the training set uses: `<f4` (points) and `|u1` (map
-//! rasters). C order only. The reader checks magic, version, header fields, shape and length.
+//! NumPy `.npy` files (format 1.0): `<f4` (points), `|u1` (map rasters) and `<i4` (ids). C order only. The reader checks magic, version, header fields, shape and length.
 
 use std::io::{Read, Write};
 
@@ -37,6 +36,17 @@ impl NpyElement for f32 {
     }
     fn read_le(b: &[u8]) -> Self {
         f32::from_le_bytes([b[0], b[1], b[2], b[3]])
+    }
+}
+
+impl NpyElement for i32 {
+    const DESCR: &'static str = "<i4";
+    const SIZE: usize = 4;
+    fn write_le(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+    fn read_le(b: &[u8]) -> Self {
+        i32::from_le_bytes([b[0], b[1], b[2], b[3]])
     }
 }
 

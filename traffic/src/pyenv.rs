@@ -146,6 +146,36 @@ fn run_step(cmd: &mut Command, what: &str, manual: &str) -> Result<(), TrafficEr
     }
 }
 
+/// Benchmark-only packages (Open3D), installed on demand into the same venv, constrained by the pinned
+/// requirements so the simulation stack never moves.
+pub const BENCH_REQUIREMENTS: &str = include_str!("../../python/requirements-bench.txt");
+
+/// Installs the benchmark-only requirements into the project venv (once; stamped like the main ones).
+pub fn ensure_bench_packages() -> Result<PythonEnv, TrafficError> {
+    let env = ensure_venv()?;
+    let stamp = env.venv.join(".interplay-bench.sha256");
+    let want: String = Sha256::digest([REQUIREMENTS, BENCH_REQUIREMENTS].concat().as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    if fs::read_to_string(&stamp).map(|s| s.trim() == want).unwrap_or(false) {
+        return Ok(env);
+    }
+    let lock_path = env.venv.with_extension("lock");
+    let lock = File::create(&lock_path).map_err(|e| TrafficError::io(&lock_path, e))?;
+    lock.lock().map_err(|e| TrafficError::io(&lock_path, e))?;
+    let dir = env.venv.join(".interplay-req");
+    fs::create_dir_all(&dir).map_err(|e| TrafficError::io(&dir, e))?;
+    let (req, cons) = (dir.join("requirements-bench.txt"), dir.join("requirements.txt"));
+    fs::write(&req, BENCH_REQUIREMENTS).and_then(|()| fs::write(&cons, REQUIREMENTS)).map_err(|e| TrafficError::io(&dir, e))?;
+    eprintln!("interplay: installing the benchmark-only Python packages (Open3D) into {} ...", env.venv.display());
+    let manual = format!("{} -m pip install -r {} -c {}", env.python.display(), req.display(), cons.display());
+    run_step(
+        Command::new(&env.python).args(["-m", "pip", "install", "--disable-pip-version-check", "-r"]).arg(&req).arg("-c").arg(&cons),
+        "install the benchmark requirements",
+        &manual,
+    )?;
+    fs::write(&stamp, &want).map_err(|e| TrafficError::io(&stamp, e))?;
+    Ok(env)
+}
+
 static INTERPRETER: OnceLock<Result<PythonEnv, String>> = OnceLock::new();
 
 /// Starts the embedded interpreter on the project's venv (once per process) and returns the venv.
