@@ -92,6 +92,10 @@ fn bad_generate_input_is_refused() {
     expect_refusal("gen_zero_frames", &["--frames", "0"], "--frames 0");
     expect_refusal("gen_bad_grid", &["--frames", "2", "--grid", "huge"], "--grid huge");
     expect_refusal("gen_bad_seeds", &["--frames", "2", "--seeds", "9-3"], "range 9-3 is empty");
+    let dir = scratch("gen_bad_grid_file");
+    let grid = dir.join("grid.toml");
+    fs::write(&grid, "x_min_m = -35.0\nx_max_m = 35.0\ny_min_m = -20.0\ny_max_m = 20.0\nz_min_m = -0.1\nz_max_m = 4.9\nvoxel_xy_m = 0.3\nvoxel_z_m = 0.5\nsweeps = 5\n").expect("grid");
+    expect_refusal("gen_grid_not_dividing", &["--frames", "2", "--grid", grid.to_str().expect("utf-8")], "not a whole number of 0.3 m voxels");
     let dir = scratch("gen_bad_profile");
     let profile = dir.join("zero.toml");
     let hdl64 = fs::read_to_string(crate::util::repo().join("sensor_sim/profiles/hdl64.toml")).expect("hdl64.toml");
@@ -110,4 +114,31 @@ fn an_unwritable_output_folder_is_refused() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("--out") && !stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn a_failure_in_the_middle_of_a_sequence_leaves_no_complete_looking_frame() {
+    let dir = scratch("gen_mid_failure");
+    let set = dir.join("set");
+    fs::create_dir_all(set.join("points")).expect("mkdir");
+    // A folder where frame 5's points file must go: writing it fails half-way through the sequence.
+    let blocker = set.join("points/4way_stop_s0002_000005.npy");
+    fs::create_dir_all(&blocker).expect("blocker");
+    let args = ["generate", "--scenario", "4way_stop", "--seeds", "2", "--frames", "8", "--lidar", "hdl32", "--out", set.to_str().expect("utf-8")];
+    let out = harness(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("4way_stop_s0002 failed") && stderr.contains("4way_stop_s0002_000005.npy") && !stderr.contains("panicked"), "{stderr}");
+    assert!(!set.join("done/4way_stop_s0002.json").exists(), "the failed sequence must not be marked done");
+    let manifest: serde_json::Value = serde_json::from_slice(&fs::read(set.join("manifest.json")).expect("manifest")).expect("json");
+    assert_eq!(manifest["sequences"].as_array().map(Vec::len), Some(0), "{manifest}");
+    for sub in ["labels", "tracks", "maps"] {
+        assert!(!set.join(sub).join("4way_stop_s0002_000005").with_extension(if sub == "labels" { "txt" } else if sub == "tracks" { "json" } else { "npy" }).exists(), "{sub} of the failed frame exists");
+    }
+    let tmp: Vec<_> = fs::read_dir(set.join("points")).expect("points").flatten().filter(|e| e.path().to_string_lossy().ends_with(".tmp")).collect();
+    assert!(tmp.is_empty(), "temporary files left: {tmp:?}");
+    // Clear the fault and rerun: the sequence completes.
+    fs::remove_dir(&blocker).expect("unblock");
+    ok(harness(&args), "generate after the fault");
+    assert!(set.join("done/4way_stop_s0002.json").exists() && blocker.is_file());
 }

@@ -35,11 +35,23 @@ pub fn bench_lidar(profiles: &[String], repeat: u32, seed: u64) -> Result<()> {
             hits = pool.install(|| cast_rays(&cur, &statics, &rays));
             ours_s = ours_s.min(start.elapsed().as_secs_f64());
         }
+        // The same caster without the per-column fan query (one BVH traversal per ray), for reference.
+        let per_ray = sensor_sim::SweepRays { fan: 0, ..rays.clone() };
+        let mut per_ray_s = f64::INFINITY;
+        for _ in 0..repeat.max(1) {
+            let start = Instant::now();
+            let h = pool.install(|| cast_rays(&cur, &statics, &per_ray));
+            per_ray_s = per_ray_s.min(start.elapsed().as_secs_f64());
+            if h != hits {
+                bail!("{name}: the per-ray cast differs from the per-fan cast");
+            }
+        }
         let (peer_s, t_hit, ids) = run_open3d(&env.python, &script, &tmp, &boxes, &rays, repeat)?;
         let cmp = compare(&hits, &t_hit, &ids, &boxes);
         let mrays = |s: f64| n as f64 / s / 1e6;
         println!("  {name}: {n} rays");
-        println!("    sensor_sim (parry3d BVH)   {:>8.2} ms  {:>6.1} Mrays/s", ours_s * 1e3, mrays(ours_s));
+        println!("    sensor_sim (BVH per column){:>8.2} ms  {:>6.1} Mrays/s", ours_s * 1e3, mrays(ours_s));
+        println!("    sensor_sim (BVH per ray)   {:>8.2} ms  {:>6.1} Mrays/s", per_ray_s * 1e3, mrays(per_ray_s));
         println!("    Open3D RaycastingScene     {:>8.2} ms  {:>6.1} Mrays/s", peer_s * 1e3, mrays(peer_s));
         println!("    speed ratio ours/Open3D    {:>8.2}x   (target >= 2.0x)", peer_s / ours_s);
         println!(

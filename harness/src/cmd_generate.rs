@@ -30,7 +30,9 @@ pub struct GenerateArgs {
     /// LiDAR profile: `hdl64`, `hdl32` or a profile TOML file.
     #[arg(long, default_value = "hdl64")]
     lidar: String,
-    /// BEV grid preset of the labels' `in_grid` and the map rasters: `cpu`, `paper_hdl64`, `paper_hdl32`.
+    /// BEV grid of the labels' `in_grid` and the map rasters: `cpu`, `paper_hdl64`, `paper_hdl32`, or a TOML
+    /// file with the grid's fields (x_min_m, x_max_m, y_min_m, y_max_m, z_min_m, z_max_m, voxel_xy_m,
+    /// voxel_z_m, sweeps).
     #[arg(long, default_value = "cpu")]
     grid: String,
     /// Output folder.
@@ -82,8 +84,17 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
     Ok(out)
 }
 
-fn grid_preset(name: &str) -> Result<BevGrid> {
-    BevGrid::preset(name).with_context(|| format!("--grid {name}: unknown preset (cpu, paper_hdl64, paper_hdl32)"))
+/// A grid preset name, or a TOML file with `BevGrid`'s fields; validated.
+pub fn grid_preset(name: &str) -> Result<BevGrid> {
+    let path = std::path::Path::new(name);
+    let grid = if path.is_file() {
+        let text = std::fs::read_to_string(path).with_context(|| format!("--grid {name}"))?;
+        toml::from_str::<BevGrid>(&text).map_err(|e| anyhow::anyhow!("--grid {name}: {}", e.to_string().trim_end()))?
+    } else {
+        BevGrid::preset(name).with_context(|| format!("--grid {name}: unknown preset (cpu, paper_hdl64, paper_hdl32) and no such file"))?
+    };
+    grid.validate().with_context(|| format!("--grid {name}"))?;
+    Ok(grid)
 }
 
 /// `harness generate`.
@@ -141,7 +152,7 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
             let stderr = child.stderr.take().map(|e| std::io::read_to_string(e).unwrap_or_default()).unwrap_or_default();
             let status = child.wait().context("waiting for a generate-sequence process")?;
             if !status.success() {
-                bar.println(format!("sequence {name} failed ({status}): {}", stderr.trim()));
+                bar.suspend(|| eprintln!("sequence {name} failed ({status}): {}", stderr.trim()));
                 failures.push(name);
             }
         }

@@ -77,7 +77,7 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     let frame = frame.context("no frame")?;
     if let Some(lidar) = &a.lidar {
         let profile = sensor_sim::LidarProfile::resolve(lidar)?;
-        let grid = sensor_sim::BevGrid::preset(&a.grid).with_context(|| format!("--grid {}: unknown preset (cpu, paper_hdl64, paper_hdl32)", a.grid))?;
+        let grid = crate::cmd_generate::grid_preset(&a.grid)?;
         let m = profile.mount;
         let mount = sensor_sim::EgoFromLidar::new(m.x_m, m.y_m, m.z_m, m.yaw_deg.to_radians());
         let sweep = sensor_sim::cast_sweep(&profile, prev.as_ref(), &frame, &[], a.seed.unwrap_or(1));

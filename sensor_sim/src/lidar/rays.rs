@@ -26,6 +26,9 @@ pub struct SweepRays {
     pub directions: Vec<[f32; 3]>,
     /// Nothing farther than this is a hit, metres.
     pub max_range_m: f32,
+    /// Rays per column: consecutive runs of this many rays share their origin and azimuth (a vertical fan), which
+    /// lets the caster query its BVH once per fan, as `cast_sweep` does; 0 for rays without that structure.
+    pub fan: usize,
 }
 
 /// The rays `cast_sweep` fires for `profile` at `cur` with motion distortion off.
@@ -33,7 +36,7 @@ pub fn sweep_rays(profile: &LidarProfile, cur: &SceneFrame) -> SweepRays {
     let lidar = sensor_pose(cur.ego.pose(), &profile.mount);
     let origin = [lidar.x as f32, lidar.y as f32, profile.mount.z_m as f32];
     let beams: Vec<(f64, f64)> = profile.elevations_deg.iter().map(|e| e.to_radians().sin_cos()).collect();
-    let mut rays = SweepRays { max_range_m: profile.max_range_m as f32, ..SweepRays::default() };
+    let mut rays = SweepRays { max_range_m: profile.max_range_m as f32, fan: beams.len(), ..SweepRays::default() };
     for c in 0..profile.columns {
         let yaw = (lidar.heading + profile.column_azimuth_rad(c)).sin_cos();
         for &b in &beams {
@@ -52,6 +55,34 @@ pub fn cast_rays(cur: &SceneFrame, statics: &[OrientedBox], rays: &SweepRays) ->
     let scene = CastScene::new(cur, statics, &SceneMotion::new(false, None, cur), [0.0, 0.0], 0.0);
     let mut poses: Vec<Pose> = Vec::new();
     scene.poses_at(0.0, &mut poses);
+    let world = scene.world();
+    let n = rays.origins.len();
+    if rays.fan > 0 && n % rays.fan == 0 && rays.directions.len() == n {
+        // One BVH query per vertical fan, then each beam tests only the fan's bodies (as `cast_sweep`).
+        let mut out = vec![None; n];
+        out.par_chunks_mut(rays.fan).enumerate().for_each_init(Vec::new, |candidates, (c, slots)| {
+            let first = c * rays.fan;
+            let origin = Vector::from_array(rays.origins[first]);
+            let d = rays.directions[first];
+            let h = d[0].hypot(d[1]);
+            if h > 0.0 {
+                world.fan_candidates(origin, [d[0] / h, d[1] / h], rays.max_range_m, candidates);
+            } else {
+                candidates.clear();
+            }
+            for (k, slot) in slots.iter_mut().enumerate() {
+                let ray = Ray::new(origin, Vector::from_array(rays.directions[first + k]));
+                // A vertical ray has no horizontal direction for the fan: cast it alone.
+                let hit = if h > 0.0 {
+                    world.cast_fan_ray(candidates, &poses, &ray, rays.max_range_m)
+                } else {
+                    world.cast_ray(&poses, &ray, rays.max_range_m)
+                };
+                *slot = hit.map(|hit| (hit.toi, hit.hit));
+            }
+        });
+        return out;
+    }
     rays.origins
         .par_iter()
         .zip(&rays.directions)

@@ -88,3 +88,18 @@ fn rays_and_cast_rays_reproduce_the_frozen_sweep() {
     assert_eq!(boxes.len(), 56);
     assert_eq!((boxes[0].hit(), boxes[55].hit()), (Hit::Actor(0), Hit::Static(5)));
 }
+
+#[test]
+fn the_per_fan_cast_equals_the_per_ray_cast() {
+    let profile = frozen(ideal("hdl64"));
+    let (cur, statics) = bench_scene(3);
+    let fanned = sweep_rays(&profile, &cur);
+    let single = SweepRays { fan: 0, ..fanned.clone() };
+    let (a, b) = (cast_rays(&cur, &statics, &fanned), cast_rays(&cur, &statics, &single));
+    assert_eq!(a.len(), b.len());
+    let hits = a.iter().filter(|h| matches!(h, Some((_, Hit::Actor(_) | Hit::Static(_))))).count();
+    assert!(hits > 1000, "the scene must be hit by many rays, got {hits}");
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x, y, "ray {k}: per fan {x:?}, per ray {y:?} ({:?} + t {:?})", fanned.origins[k], fanned.directions[k]);
+    }
+}
