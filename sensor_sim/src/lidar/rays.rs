@@ -57,7 +57,7 @@ pub fn cast_rays(cur: &SceneFrame, statics: &[OrientedBox], rays: &SweepRays) ->
     scene.poses_at(0.0, &mut poses);
     let world = scene.world();
     let n = rays.origins.len();
-    if rays.fan > 0 && n % rays.fan == 0 && rays.directions.len() == n {
+    if rays.fan > 0 && n.is_multiple_of(rays.fan) && rays.directions.len() == n {
         // One BVH query per vertical fan, then each beam tests only the fan's bodies (as `cast_sweep`).
         let mut out = vec![None; n];
         out.par_chunks_mut(rays.fan).enumerate().for_each_init(Vec::new, |candidates, (c, slots)| {
