@@ -95,7 +95,7 @@ fn nan_in_a_forecast_is_an_error_that_says_where() {
     // with its line. A finite but invalid value (sigma <= 0) gets the frame/detection/step/field location.
     lines[3]["detections"][1]["forecast"][4]["sigma_x"] = json!(-1.0);
     let text: Vec<String> = lines.iter().map(|v| v.to_string()).collect();
-    expect_eval_failure("eval_bad_sigma", &text.join("\n"), &["(frame 3)", "detections[1]", "forecast[4]", "sigma_x", "expected a finite number > 0"]);
+    expect_eval_failure("eval_bad_sigma", &text.join("\n"), &["(frame 3)", "detections[1]", "forecast[4]", "sigma_x", "expected a finite number >= 1e-6"]);
     let nan = good.lines().enumerate().map(|(i, l)| if i == 5 { l.replacen("\"mu_x\":", "\"mu_x\":NaN,\"x\":", 1) } else { l.to_string() }).collect::<Vec<_>>().join("\n");
     expect_eval_failure("eval_nan", &nan, &["line 6"]);
 }

@@ -69,6 +69,11 @@ print(len(ids), labels)
     let third = ok(generate(&set, &["--lidar", "hdl32"]), "generate resume");
     assert!(String::from_utf8_lossy(&third.stderr).contains("1 of 4 sequences to do"), "{}", String::from_utf8_lossy(&third.stderr));
     assert_eq!(fs::read(&sample).expect("regenerated"), before, "regenerated sample differs");
+    // Other settings into the same set are refused, not mixed with what is there.
+    let mixed = generate(&set, &["--lidar", "hdl64"]);
+    let stderr = String::from_utf8_lossy(&mixed.stderr);
+    assert_eq!(mixed.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("was made with LiDAR hdl32"), "{stderr}");
 }
 
 fn expect_refusal(name: &str, extra: &[&str], phrase: &str) {

@@ -107,6 +107,19 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
     }
     let specs: Vec<ScenarioSpec> = a.scenario.iter().map(|s| ScenarioSpec::resolve(s)).collect::<Result<_, _>>()?;
     let dir = DatasetDir::create(&a.out).with_context(|| format!("--out {}", a.out.display()))?;
+    // A set holds one profile and one grid: a sequence finished earlier with other settings is refused, not mixed.
+    for s in &specs {
+        for &seed in &seeds {
+            if let Some(done) = dir.done_info(&sequence_name(&s.name, seed))?.filter(|d| d.lidar != profile.name || d.grid != grid) {
+                bail!(
+                    "--out {}: sequence {} was made with LiDAR {} and its own grid; use the same --lidar/--grid or another --out",
+                    a.out.display(),
+                    done.name,
+                    done.lidar
+                );
+            }
+        }
+    }
     let todo: Vec<(String, u64)> = specs
         .iter()
         .flat_map(|s| seeds.iter().map(move |&seed| (s.name.clone(), seed)))
@@ -158,7 +171,7 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
         }
     }
     bar.finish_and_clear();
-    let manifest = dir.write_manifest(specs.iter().map(|s| s.name.clone()).collect(), serde_json::to_value(&profile)?, grid, &MAP_CHANNELS)?;
+    let manifest = dir.write_manifest(serde_json::to_value(&profile)?, grid, &MAP_CHANNELS)?;
     eprintln!(
         "generate: {} sequences complete, {} train / {} val samples in {}",
         manifest.sequences.len(),
@@ -204,17 +217,18 @@ pub fn generate_sequence(a: &SequenceArgs) -> Result<()> {
         let lines: Vec<String> = labels.actors.iter().filter(|l| l.visible && l.in_grid).map(|l| l.bbox.label_line(openpcdet_class(l.class))).collect();
         let raster = rasterizer.rasterize(&grid, frame.ego.pose(), &mount, &frame.signals)?;
         let points = history.current().map(|s| s.points.as_slice()).unwrap_or_default();
-        let id = sample_id(&name, frame.frame);
+        let id = sample_id(&name, k as u64);
         dir.write_frame(&id, points, &lines, &serde_json::to_vec(&labels)?, (&raster.shape, &raster.data))?;
-        let w = mount.world_from_lidar(frame.ego.pose());
-        let z = ground.0 + mount.z_m;
-        poses.push([w.cos, -w.sin, 0.0, w.tx, w.sin, w.cos, 0.0, w.ty, 0.0, 0.0, 1.0, z]);
+        let e = frame.ego.pose();
+        let (sin, cos) = e.heading.sin_cos();
+        poses.push([cos, -sin, 0.0, e.x, sin, cos, 0.0, e.y, 0.0, 0.0, 1.0, ground.0]);
         println!("{id}");
     }
     if labelled == 0 {
         bail!("{name}: the simulation produced no frame");
     }
     let split = if spec.seeds.contains(&a.seed) { "val" } else { "train" };
-    dir.finish_sequence(&SequenceInfo { name, scenario: spec.name.clone(), seed: a.seed, frames: labelled, split: split.into() }, &poses)?;
+    let info = SequenceInfo { name, scenario: spec.name.clone(), seed: a.seed, frames: labelled, split: split.into(), lidar: profile.name.clone(), grid };
+    dir.finish_sequence(&info, &poses)?;
     Ok(())
 }

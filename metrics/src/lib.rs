@@ -14,7 +14,7 @@ mod ego;
 mod ego_from_frames;
 mod error;
 mod forecast;
-mod iou;
+
 mod matching;
 mod overlap;
 mod precision_recall;
@@ -31,7 +31,7 @@ pub use ego::{EgoOutcome, EgoSample, MovingBox, TtcConfig, ego_outcome, time_to_
 pub use ego_from_frames::ego_samples_from_frames;
 pub use error::{Item, Location, MetricsError};
 pub use forecast::{ForecastMetrics, HORIZONS_S, HorizonErrors, TIME_TOLERANCE_S, forecast_metrics, frame_at, step_at};
-pub use iou::{intersection_area, rotated_iou};
+pub use scene::{intersection_area, rotated_iou};
 pub use matching::{MatchOutcome, Matching, match_frame, match_frames, score_order};
 pub use overlap::{OVERLAP_TOLERANCE_M, bounding_radius, boxes_overlap, separation};
 pub use precision_recall::{

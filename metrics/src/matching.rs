@@ -14,7 +14,7 @@
 
 use scene::OrientedBox;
 
-use crate::iou::rotated_iou;
+use scene::rotated_iou;
 use crate::records::FrameRecord;
 
 /// What one detection turned out to be at one IoU threshold.

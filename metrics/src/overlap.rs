@@ -50,7 +50,7 @@ pub fn boxes_overlap(a: &OrientedBox, b: &OrientedBox) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::iou::intersection_area;
+    use scene::intersection_area;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
     use std::f64::consts::{FRAC_PI_4, PI, SQRT_2};

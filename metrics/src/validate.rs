@@ -13,7 +13,7 @@ use crate::records::{BoxRecord, ForecastStep, FrameRecord};
 /// - box `length` and `width` > 0 (actors and detections);
 /// - actor ids are unique within a frame (the future truth of a match is looked up by id);
 /// - detection `score` in [0, 1];
-/// - forecast `sigma_x`, `sigma_y` > 0, |`rho`| < 1, `kappa` >= 0, and `t` strictly increasing along the forecast.
+/// - forecast `sigma_x`, `sigma_y` >= 1e-6 m, |`rho`| < 1, `kappa` >= 0, and `t` strictly increasing along the forecast.
 pub fn validate(frames: &[FrameRecord]) -> Result<(), MetricsError> {
     for (record, frame) in frames.iter().enumerate() {
         let at = Location::frame(record, frame.frame);
@@ -73,8 +73,8 @@ fn check_step(at: Location, s: &ForecastStep) -> Result<(), MetricsError> {
     finite(at, "t", s.t)?;
     finite(at, "mu_x", s.mu_x)?;
     finite(at, "mu_y", s.mu_y)?;
-    positive(at, "sigma_x", s.sigma_x)?;
-    positive(at, "sigma_y", s.sigma_y)?;
+    sigma(at, "sigma_x", s.sigma_x)?;
+    sigma(at, "sigma_y", s.sigma_y)?;
     check(at, "rho", s.rho, "a number in (-1, 1)", |r| r.abs() < 1.0)?;
     finite(at, "eta", s.eta)?;
     check(at, "kappa", s.kappa, "a finite number >= 0", |k| k.is_finite() && k >= 0.0)
@@ -82,6 +82,14 @@ fn check_step(at: Location, s: &ForecastStep) -> Result<(), MetricsError> {
 
 fn finite(at: Location, field: &'static str, value: f64) -> Result<(), MetricsError> {
     check(at, field, value, "a finite number", f64::is_finite)
+}
+
+/// Standard deviations below a micrometre would overflow the NLL's squared z-score (to an infinity that JSON
+/// cannot hold) for errors of a few kilometres; no forecaster is that sure.
+const MIN_SIGMA_M: f64 = 1e-6;
+
+fn sigma(at: Location, field: &'static str, value: f64) -> Result<(), MetricsError> {
+    check(at, field, value, "a finite number >= 1e-6 (metres)", |v| v.is_finite() && v >= MIN_SIGMA_M)
 }
 
 fn positive(at: Location, field: &'static str, value: f64) -> Result<(), MetricsError> {
@@ -146,7 +154,7 @@ mod tests {
         let msg = err.to_string();
         assert_eq!(
             msg,
-            "frames[2] (frame 2) detections[1] forecast[7]: field `sigma_y` = NaN, expected a finite number > 0"
+            "frames[2] (frame 2) detections[1] forecast[7]: field `sigma_y` = NaN, expected a finite number >= 1e-6 (metres)"
         );
         match err {
             MetricsError::InvalidValue { at, field, .. } => {

@@ -1,4 +1,5 @@
-//! Shared data types of interplay: everything that flows between the crates.
+//! Shared data types of interplay, everything that flows between the crates, and the one geometric routine
+//! several crates need (rotated BEV IoU: the metrics' matching and the detector's NMS).
 //!
 //! Conventions (every crate shares them):
 //! - World frame: metres, x east, y north; headings in radians, counter-clockwise from +x,
@@ -8,10 +9,12 @@
 
 mod actor;
 mod frame;
+mod iou;
 mod map;
 mod pose;
 
 pub use actor::{ActorClass, ActorState, EgoState, OrientedBox};
+pub use iou::{intersection_area, rotated_iou};
 pub use frame::{EgoCommand, SceneFrame, SignalColor, SignalState, FRAME_DT_S};
 pub use map::{
     Boundary, BoundaryKind, Connection, Crossing, Junction, JunctionKind, Lane, LaneKind,

@@ -8,7 +8,8 @@
 //! DIR/labels/<id>.txt           "x y z dx dy dz heading Class" per visible actor in the grid (OpenPCDet custom)
 //! DIR/tracks/<id>.json          every actor: id, visibility, point counts, past 1 s and future 3 s poses
 //! DIR/maps/<id>.npy             uint8 C x H x W map raster, ego-centric
-//! DIR/poses/<seq>.txt           world_from_lidar per frame, 3 x 4 row-major (KITTI odometry style)
+//! DIR/poses/<seq>.txt           world_from_ego per frame (ego box centre on the ground), 3 x 4 row-major
+//!                               (KITTI odometry style); the LiDAR's mount on the ego is in manifest.lidar.mount
 //! DIR/done/<seq>.json           written last: the sequence is complete (resume skips it)
 //! ```
 //! Every file is written to a temporary name and renamed, so a file that exists is whole; a sequence without
@@ -66,6 +67,10 @@ pub struct SequenceInfo {
     pub frames: u64,
     /// `train` or `val`.
     pub split: String,
+    /// Name of the LiDAR profile it was made with.
+    pub lidar: String,
+    /// The grid it was made with.
+    pub grid: BevGrid,
 }
 
 /// `manifest.json`.
@@ -149,9 +154,19 @@ impl DatasetDir {
         write_atomic(&m, &npy::encode(map.0, map.1).map_err(|e| file_err(&m, e))?)
     }
 
+    /// The marker of a completed sequence, if any.
+    pub fn done_info(&self, seq: &str) -> Result<Option<SequenceInfo>, DatasetError> {
+        let p = self.root.join("done").join(format!("{seq}.json"));
+        if !p.is_file() {
+            return Ok(None);
+        }
+        let bytes = fs::read(&p).map_err(|e| file_err(&p, e))?;
+        serde_json::from_slice(&bytes).map(Some).map_err(|e| file_err(&p, e))
+    }
+
     /// Writes the poses of a sequence and then its `done` marker.
-    pub fn finish_sequence(&self, info: &SequenceInfo, world_from_lidar: &[[f64; 12]]) -> Result<(), DatasetError> {
-        let poses: String = world_from_lidar.iter().map(|m| m.iter().map(|v| format!("{v:.9e}")).collect::<Vec<_>>().join(" ") + "\n").collect();
+    pub fn finish_sequence(&self, info: &SequenceInfo, world_from_ego: &[[f64; 12]]) -> Result<(), DatasetError> {
+        let poses: String = world_from_ego.iter().map(|m| m.iter().map(|v| format!("{v:.9e}")).collect::<Vec<_>>().join(" ") + "\n").collect();
         write_atomic(&self.root.join("poses").join(format!("{}.txt", info.name)), poses.as_bytes())?;
         let marker = self.root.join("done").join(format!("{}.json", info.name));
         write_atomic(&marker, &serde_json::to_vec_pretty(info).map_err(|e| file_err(&marker, e))?)
@@ -172,9 +187,14 @@ impl DatasetDir {
         Ok(out)
     }
 
-    /// Writes `ImageSets/{train,val}.txt` and `manifest.json` for the completed sequences.
-    pub fn write_manifest(&self, scenarios: Vec<String>, lidar: serde_json::Value, grid: BevGrid, map_channels: &[&str]) -> Result<Manifest, DatasetError> {
+    /// Writes `ImageSets/{train,val}.txt` and `manifest.json` for the completed sequences (the scenarios are
+    /// those of the sequences).
+    pub fn write_manifest(&self, lidar: serde_json::Value, grid: BevGrid, map_channels: &[&str]) -> Result<Manifest, DatasetError> {
         let sequences = self.done_sequences()?;
+        let mut scenarios: Vec<String> = sequences.iter().map(|s| s.scenario.clone()).collect();
+        scenarios.dedup();
+        scenarios.sort();
+        scenarios.dedup();
         let mut counts = Counts::default();
         for split in ["train", "val"] {
             let ids: Vec<String> = sequences.iter().filter(|s| s.split == split).flat_map(|s| (0..s.frames).map(|f| sample_id(&s.name, f))).collect();
@@ -312,12 +332,13 @@ mod tests {
         let map = vec![1u8; crate::raster::MAP_CHANNELS.len() * 2 * 3];
         dir.write_frame(&id, &[[1.0, 2.0, 3.0, 0.5]], &["1.000 2.000 -1.000 4.500 1.800 1.500 0.1000 Vehicle".into()], b"{\"actors\": []}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect("frame");
         // Not finished: no sequence listed.
-        let m = dir.write_manifest(vec!["x".into()], serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
+        let m = dir.write_manifest(serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
         assert!(m.sequences.is_empty() && m.counts.train == 0);
-        let info = SequenceInfo { name: "x_s0001".into(), scenario: "x".into(), seed: 1, frames: 1, split: "train".into() };
+        let info = SequenceInfo { name: "x_s0001".into(), scenario: "x".into(), seed: 1, frames: 1, split: "train".into(), lidar: "hdl64".into(), grid };
         dir.finish_sequence(&info, &[[1.0, 0.0, 0.0, 10.0, 0.0, 1.0, 0.0, 20.0, 0.0, 0.0, 1.0, 1.8]]).expect("finish");
         assert!(dir.is_done("x_s0001"));
-        dir.write_manifest(vec!["x".into()], serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
+        dir.write_manifest(serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
+        assert_eq!(dir.done_info("x_s0001").expect("marker").map(|i| i.grid), Some(grid));
         let set = Dataset::open(&root).expect("open");
         assert_eq!(set.ids("train").expect("ids"), vec![id.clone()]);
         let s = set.sample(&id).expect("sample");

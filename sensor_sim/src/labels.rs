@@ -193,13 +193,15 @@ pub fn frame_labels(
         .map(|(i, a)| {
             let b = &a.bbox;
             let centre = to_lidar(b.pose());
+            // The ray caster gives a box without height its class's default: label what it cast.
+            let height = if b.height > 0.0 { b.height } else { crate::world::default_height_m(a.class) };
             let bbox = LidarBox {
                 x: centre.x,
                 y: centre.y,
-                z: ground.ground_height_m(b.x, b.y) + b.height / 2.0 - sensor_z,
+                z: ground.ground_height_m(b.x, b.y) + height / 2.0 - sensor_z,
                 dx: b.length,
                 dy: b.width,
-                dz: b.height,
+                dz: height,
                 heading: wrap_angle(centre.heading),
             };
             let points = now_counts.get(i).copied().unwrap_or(0);

@@ -4,7 +4,7 @@
 //! four edge half-planes of the other (Sutherland-Hodgman), then take the shoelace area. Coordinates are shifted
 //! to the first box's centre before clipping so that world coordinates far from the origin lose no precision.
 
-use scene::OrientedBox;
+use crate::actor::OrientedBox;
 
 /// At most 4 + 4 vertices survive clipping a quadrilateral by four half-planes.
 const MAX_VERTICES: usize = 8;
