@@ -7,5 +7,6 @@ mod bad_input;
 mod determinism;
 mod eval;
 mod generate;
+mod scenario;
 mod scenarios;
 mod sumo_fcd;

@@ -6,10 +6,12 @@ mod cmd_eval;
 mod cmd_generate;
 mod cmd_record;
 mod cmd_render;
+mod cmd_scenario;
 mod font;
 mod geometry;
 mod interaction;
 mod plot;
+mod predictors;
 mod render;
 mod render_lidar;
 mod results;
@@ -29,6 +31,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The closed loop: traffic -> LiDAR -> predictor -> metrics, written to results/<scenario>/<run_id>/.
+    Scenario(cmd_scenario::ScenarioArgs),
     /// Run a scenario and write its trace (one frame a line, JSON Lines) and its map beside it.
     Record(cmd_record::RecordArgs),
     /// Render one frame of a scenario (or of a recorded trace) as a bird's-eye-view PNG.
@@ -53,6 +57,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Scenario(a) => cmd_scenario::scenario(&a),
         Command::Record(a) => cmd_record::record(&a),
         Command::Render(a) => cmd_render::render(&a),
         Command::Inspect(a) => cmd_record::inspect(&a),

@@ -11,16 +11,12 @@ use metrics::FrameRecord;
 use serde::Serialize;
 
 /// A run folder being written.
-// The closed loop (`harness scenario`, next issue) writes its runs through this; until then only the tests below
-// use it, proving that `harness eval` reproduces what a run writes.
-#[allow(dead_code)]
 pub struct RunWriter {
     dir: PathBuf,
     tmp: PathBuf,
     frames: BufWriter<File>,
 }
 
-#[allow(dead_code)]
 impl RunWriter {
     /// Starts `root/<scenario>/<run_id>/` (refusing to overwrite a finished run).
     pub fn create(root: &Path, scenario: &str, run_id: &str) -> Result<Self> {
@@ -35,16 +31,6 @@ impl RunWriter {
         let path = tmp.join("frames.jsonl");
         let frames = BufWriter::new(File::create(&path).with_context(|| format!("creating {}", path.display()))?);
         Ok(Self { dir, tmp, frames })
-    }
-
-    /// Folder the run lands in.
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
-    /// Folder being written (pictures go here before `finish`).
-    pub fn staging(&self) -> &Path {
-        &self.tmp
     }
 
     /// Appends one frame to `frames.jsonl`.
@@ -133,7 +119,7 @@ mod tests {
         let frames = frames();
         let report = evaluate(&frames, &EvalConfig::default()).expect("valid frames");
         let mut w = RunWriter::create(&root, "hand_built", "run1").expect("create");
-        assert!(!w.dir().exists(), "nothing in place before finish");
+        assert!(!root.join("hand_built/run1").exists(), "nothing in place before finish");
         for f in &frames {
             w.write_frame(f).expect("frame");
         }

@@ -1,0 +1,110 @@
+//! Predictors that need no learning, each what its name says and measured beside the model:
+//! - `const-velocity`: perfect perception of what the LiDAR sees (the ground-truth boxes of actors with at
+//!   least one point now, score 1) and a straight-line future at the current speed along the heading, with a
+//!   fixed uncertainty that grows with the horizon. No interaction.
+//! - `oracle`: the same detections and the true future poses, with a tight law: the sanity floor.
+
+use std::collections::BTreeMap;
+
+use metrics::{BoxRecord, DetectionRecord, ForecastStep};
+use scene::{ActorState, SceneFrame};
+
+/// Forecast steps: 0.1 s to 3.0 s.
+pub const STEPS: usize = 30;
+const DT_S: f64 = 0.1;
+
+/// Which predictor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Predictor {
+    /// Ground-truth boxes of the actors the LiDAR sees, straight-line future.
+    ConstVelocity,
+    /// Ground-truth boxes of the actors the LiDAR sees, their true future.
+    Oracle,
+}
+
+/// The constant-velocity baseline's law: along-track sigma 0.2 m + 1.0 m/s, cross-track 0.2 m + 0.25 m/s,
+/// heading concentration 50 / (1 + 2 t). Fixed, documented, not fitted.
+fn cv_law(t: f64) -> (f64, f64, f64) {
+    (0.2 + 1.0 * t, 0.2 + 0.25 * t, 50.0 / (1.0 + 2.0 * t))
+}
+
+/// A box record of an actor.
+pub fn box_record(a: &ActorState) -> BoxRecord {
+    BoxRecord { x: a.bbox.x, y: a.bbox.y, heading: a.bbox.heading, length: a.bbox.length, width: a.bbox.width }
+}
+
+/// Rotates an along/cross-track standard deviation pair into world sigma_x, sigma_y and rho.
+fn world_law(heading: f64, along: f64, cross: f64) -> (f64, f64, f64) {
+    let (s, c) = heading.sin_cos();
+    let sxx = c * c * along * along + s * s * cross * cross;
+    let syy = s * s * along * along + c * c * cross * cross;
+    let sxy = c * s * (along * along - cross * cross);
+    let (sx, sy) = (sxx.sqrt(), syy.sqrt());
+    (sx, sy, (sxy / (sx * sy)).clamp(-0.999, 0.999))
+}
+
+/// Detections with forecasts for `frames[k]`, seen actors only (`points[i] >= 1` for `frames[k].actors[i]`).
+/// `frames` must reach 3 s past `k` for the oracle (absent futures end its forecast early).
+pub fn predict(predictor: Predictor, frames: &[SceneFrame], k: usize, points: &[u32]) -> Vec<DetectionRecord> {
+    let frame = &frames[k];
+    let future: Vec<BTreeMap<&str, &ActorState>> = (1..=STEPS)
+        .map(|s| frames.get(k + s).map(|f| f.actors.iter().map(|a| (a.id.as_str(), a)).collect()).unwrap_or_default())
+        .collect();
+    frame
+        .actors
+        .iter()
+        .zip(points)
+        .filter(|(_, p)| **p >= 1)
+        .map(|(a, _)| {
+            let b = &a.bbox;
+            let forecast = (1..=STEPS)
+                .map_while(|s| {
+                    let t = s as f64 * DT_S;
+                    match predictor {
+                        Predictor::ConstVelocity => {
+                            let (along, cross, kappa) = cv_law(t);
+                            let (sigma_x, sigma_y, rho) = world_law(b.heading, along, cross);
+                            Some(ForecastStep {
+                                t: (t * 10.0).round() / 10.0,
+                                mu_x: b.x + b.heading.cos() * a.speed * t,
+                                mu_y: b.y + b.heading.sin() * a.speed * t,
+                                sigma_x,
+                                sigma_y,
+                                rho,
+                                eta: b.heading,
+                                kappa,
+                            })
+                        }
+                        Predictor::Oracle => future[s - 1].get(a.id.as_str()).map(|f| ForecastStep {
+                            t: (t * 10.0).round() / 10.0,
+                            mu_x: f.bbox.x,
+                            mu_y: f.bbox.y,
+                            sigma_x: 0.05,
+                            sigma_y: 0.05,
+                            rho: 0.0,
+                            eta: f.bbox.heading,
+                            kappa: 1000.0,
+                        }),
+                    }
+                })
+                .collect();
+            DetectionRecord { score: 1.0, bbox: box_record(a), gt_id: Some(a.id.clone()), forecast }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn world_law_of_an_axis_aligned_track_is_diagonal() {
+        let (sx, sy, rho) = world_law(0.0, 2.0, 0.5);
+        assert!((sx - 2.0).abs() < 1e-12 && (sy - 0.5).abs() < 1e-12 && rho.abs() < 1e-12);
+        let (sx, sy, rho) = world_law(std::f64::consts::FRAC_PI_2, 2.0, 0.5);
+        assert!((sx - 0.5).abs() < 1e-9 && (sy - 2.0).abs() < 1e-9 && rho.abs() < 1e-9, "{sx} {sy} {rho}");
+        let (_, _, rho) = world_law(std::f64::consts::FRAC_PI_4, 2.0, 0.5);
+        assert!(rho > 0.8, "a diagonal track correlates x and y: rho {rho}");
+    }
+}

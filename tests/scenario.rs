@@ -1,0 +1,47 @@
+//! `harness scenario`: the closed loop on real SUMO with the named baselines; its metrics are what
+//! `harness eval` recomputes from its frames, the oracle is the floor, and the same seed gives the same run.
+
+use std::fs;
+
+use crate::util::{harness, ok, scratch};
+
+fn run(dir: &std::path::Path, predictor: &str, run_id: &str) -> std::path::PathBuf {
+    ok(
+        harness(&["scenario", "4way_stop", "--seed", "2", "--frames", "120", "--predictor", predictor, "--results", dir.to_str().expect("utf-8"), "--run-id", run_id]),
+        &format!("scenario {predictor}"),
+    );
+    dir.join("4way_stop").join(run_id)
+}
+
+fn metrics(run: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&fs::read(run.join("metrics.json")).expect("metrics.json")).expect("JSON")
+}
+
+#[test]
+fn baselines_close_the_loop_and_eval_reproduces_their_metrics() {
+    let dir = scratch("scenario_loop");
+    let cv = run(&dir, "const-velocity", "cv");
+    let oracle = run(&dir, "oracle", "oracle");
+    let (m_cv, m_or) = (metrics(&cv), metrics(&oracle));
+    let run_json: serde_json::Value = serde_json::from_slice(&fs::read(cv.join("run.json")).expect("run.json")).expect("JSON");
+    assert_eq!((run_json["seed"].as_u64(), run_json["predictor"].as_str(), run_json["frames"].as_u64()), (Some(2), Some("const-velocity"), Some(120)));
+    assert_eq!(fs::read_to_string(cv.join("frames.jsonl")).expect("frames").lines().count(), 120);
+    // Perfect perception of what the LiDAR sees: every evaluated actor is found exactly.
+    assert!(m_cv["detection"]["num_gt"].as_u64().expect("num_gt") > 50, "{m_cv}");
+    assert_eq!(m_cv["detection"]["ap"]["0.7"], 1.0, "{m_cv}");
+    // The oracle forecasts the truth; constant velocity does not (vehicles brake for the stop line).
+    assert_eq!(m_or["forecast"]["l2_cm"]["3s"], 0.0, "{m_or}");
+    assert!(m_cv["forecast"]["l2_cm"]["3s"].as_f64().expect("l2") > 50.0, "{m_cv}");
+    assert!(m_or["forecast"]["nll"]["centroid_3s"].as_f64().expect("nll") < m_cv["forecast"]["nll"]["centroid_3s"].as_f64().expect("nll"));
+    // eval on the written frames gives the run's metrics.json byte for byte.
+    let again = dir.join("again.json");
+    ok(harness(&["eval", "--frames", cv.join("frames.jsonl").to_str().expect("utf-8"), "--out", again.to_str().expect("utf-8"), "--no-plots"]), "eval");
+    assert_eq!(fs::read(cv.join("metrics.json")).expect("run"), fs::read(&again).expect("eval"));
+    // Same scenario, seed and predictor: the same frames, bit for bit.
+    let cv2 = run(&dir, "const-velocity", "cv2");
+    assert_eq!(fs::read(cv.join("frames.jsonl")).expect("a"), fs::read(cv2.join("frames.jsonl")).expect("b"));
+    // A finished run is never overwritten.
+    let out = harness(&["scenario", "4way_stop", "--seed", "2", "--frames", "5", "--results", dir.to_str().expect("utf-8"), "--run-id", "cv"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("exists already"));
+}
