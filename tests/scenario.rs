@@ -26,6 +26,12 @@ fn baselines_close_the_loop_and_eval_reproduces_their_metrics() {
     let run_json: serde_json::Value = serde_json::from_slice(&fs::read(cv.join("run.json")).expect("run.json")).expect("JSON");
     assert_eq!((run_json["seed"].as_u64(), run_json["predictor"].as_str(), run_json["frames"].as_u64()), (Some(2), Some("const-velocity"), Some(120)));
     assert_eq!(fs::read_to_string(cv.join("frames.jsonl")).expect("frames").lines().count(), 120);
+    // Pictures: every 10th frame as a PNG, the GIF, the three plots.
+    assert_eq!(fs::read_dir(cv.join("bev")).expect("bev").count(), 12);
+    for f in ["bev/000000.png", "bev/000110.png", "pr_curve.png", "collision_vs_recall.png", "l2_vs_horizon.png"] {
+        assert!(fs::read(cv.join(f)).unwrap_or_default().starts_with(b"\x89PNG"), "{f}");
+    }
+    assert!(fs::read(cv.join("scenario.gif")).unwrap_or_default().starts_with(b"GIF89a"), "scenario.gif");
     // Perfect perception of what the LiDAR sees: every evaluated actor is found exactly.
     assert!(m_cv["detection"]["num_gt"].as_u64().expect("num_gt") > 50, "{m_cv}");
     assert_eq!(m_cv["detection"]["ap"]["0.7"], 1.0, "{m_cv}");

@@ -45,6 +45,9 @@ pub struct ScenarioArgs {
     /// Run id (default: `<predictor>_<lidar>_s<seed>`).
     #[arg(long)]
     run_id: Option<String>,
+    /// Draw every Nth frame into bev/NNNNNN.png and scenario.gif (0: no pictures).
+    #[arg(long, default_value_t = 10)]
+    pictures: u64,
 }
 
 /// Sweeps of point history the visibility rule looks at (the cpu grid's T - 1).
@@ -67,6 +70,10 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let mut frames: Vec<SceneFrame> = Vec::new();
     let mut points: Vec<Vec<u32>> = Vec::new();
     let mut history: BTreeMap<String, VecDeque<u32>> = BTreeMap::new();
+    let mut pictures = Pictures::new(writer.staging(), a.pictures)?;
+    let mut picture_points: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
+    let m = profile.mount;
+    let mount = sensor_sim::EgoFromLidar::new(m.x_m, m.y_m, m.z_m, m.yaw_deg.to_radians());
     let mut records = Vec::new();
     let mut ended = false;
     while (records.len() as u64) < wanted {
@@ -75,6 +82,16 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
                 Some(f) => {
                     let sweep = cast_sweep(&profile, frames.last(), &f, &[], seed);
                     points.push(points_per_actor(&sweep, f.actors.len()));
+                    if pictures.wants(frames.len()) {
+                        let w = mount.world_from_lidar(f.ego.pose());
+                        let above: Vec<[f64; 2]> = sweep
+                            .points
+                            .iter()
+                            .filter(|p| f64::from(p[2]) + m.z_m > 0.15)
+                            .map(|p| w.apply(f64::from(p[0]), f64::from(p[1])))
+                            .collect();
+                        picture_points.insert(frames.len(), above);
+                    }
                     frames.push(f);
                     continue;
                 }
@@ -86,6 +103,9 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
             break;
         }
         let record = frame_record(&frames, k, &points[k], &mut history, a.predictor);
+        if let Some(pts) = picture_points.remove(&k) {
+            pictures.draw(sim.map(), &frames[k], &record, &pts)?;
+        }
         writer.write_frame(&record)?;
         records.push(record);
         bar.inc(1);
@@ -93,12 +113,19 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     bar.finish_and_clear();
     let cfg = EvalConfig { recall: a.recall, ..EvalConfig::default() };
     let report = evaluate(&records, &cfg)?;
+    pictures.finish()?;
+    if a.pictures > 0 {
+        for (name, png) in crate::cmd_eval::plots(&records, &report, &cfg)? {
+            std::fs::write(writer.staging().join(name), png).with_context(|| format!("writing {name}"))?;
+        }
+    }
     let run = serde_json::json!({
         "scenario": spec.name, "scenario_dir": spec.dir, "seed": seed, "predictor": a.predictor, "checkpoint": null,
         "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": "sumo",
         "crate_version": env!("CARGO_PKG_VERSION"), "git_commit": git_commit(),
     });
     let dir = writer.finish(&run, &report)?;
+    drop(sim);
     print_summary(&spec.name, seed, a.predictor, records.len(), &report);
     println!("results in {}", dir.display());
     Ok(())
@@ -150,4 +177,62 @@ fn print_summary(scenario: &str, seed: u64, predictor: Predictor, frames: usize,
     row("matched actor-frames", f.num_matched.to_string());
     let ttc = r.ego.min_ttc_s.map_or("none".to_string(), |t| format!("{t:.1} s"));
     row("ego collisions / progress / min TTC", format!("{} / {:.0} m / {ttc}", r.ego.collisions, r.ego.progress_m));
+}
+
+/// The run's pictures: every Nth frame as `bev/NNNNNN.png` (1000 px) and as a frame of `scenario.gif` (500 px).
+struct Pictures {
+    every: u64,
+    bev: PathBuf,
+    gif: Option<gif::Encoder<std::fs::File>>,
+}
+
+const PNG_PX: u32 = 1000;
+const GIF_PX: u16 = 500;
+const VIEW_M: f64 = 100.0;
+
+impl Pictures {
+    fn new(staging: &std::path::Path, every: u64) -> Result<Self> {
+        let bev = staging.join("bev");
+        if every == 0 {
+            return Ok(Self { every, bev, gif: None });
+        }
+        std::fs::create_dir_all(&bev).with_context(|| format!("creating {}", bev.display()))?;
+        let file = std::fs::File::create(staging.join("scenario.gif")).context("creating scenario.gif")?;
+        let mut enc = gif::Encoder::new(file, GIF_PX, GIF_PX, &[]).context("starting scenario.gif")?;
+        enc.set_repeat(gif::Repeat::Infinite).context("scenario.gif")?;
+        Ok(Self { every, bev, gif: Some(enc) })
+    }
+
+    fn wants(&self, k: usize) -> bool {
+        self.every > 0 && (k as u64).is_multiple_of(self.every)
+    }
+
+    fn draw(&mut self, map: &scene::MapElements, frame: &SceneFrame, record: &FrameRecord, points: &[[f64; 2]]) -> Result<()> {
+        use crate::render::{ForecastEllipse, ForecastOverlay, RenderOptions, render_forecast};
+        let detections: Vec<(scene::OrientedBox, Vec<ForecastEllipse>)> = record
+            .detections
+            .iter()
+            .map(|d| {
+                let ellipses = d.forecast.iter().map(|s| ForecastEllipse { x: s.mu_x, y: s.mu_y, sigma_x: s.sigma_x, sigma_y: s.sigma_y, rho: s.rho, t: s.t }).collect();
+                (d.bbox.to_oriented_box(), ellipses)
+            })
+            .collect();
+        let overlay = ForecastOverlay { points, detections: &detections };
+        let opts = |px: u32| RenderOptions { width_px: px, height_px: px, metres_per_px: VIEW_M / f64::from(px), show_ids: false, ..RenderOptions::default() };
+        let png = render_forecast(map, frame, &opts(PNG_PX), &overlay)?.encode_png().map_err(|e| anyhow::anyhow!("PNG: {e}"))?;
+        std::fs::write(self.bev.join(format!("{:06}.png", frame.frame)), png).context("writing a bev picture")?;
+        if let Some(enc) = self.gif.as_mut() {
+            let small = render_forecast(map, frame, &opts(u32::from(GIF_PX)), &overlay)?;
+            let mut rgba = small.data().to_vec();
+            let mut f = gif::Frame::from_rgba_speed(GIF_PX, GIF_PX, &mut rgba, 10);
+            f.delay = (self.every * 10).min(u64::from(u16::MAX)) as u16; // hundredths of a second: real time
+            enc.write_frame(&f).context("writing scenario.gif")?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<()> {
+        drop(self.gif.take());
+        Ok(())
+    }
 }

@@ -67,14 +67,115 @@ pub enum RenderError {
 
 /// Renders `frame` over `map` as seen from above, and returns the PNG file's bytes.
 pub fn render_scene(map: &MapElements, frame: &SceneFrame, opts: &RenderOptions) -> Result<Vec<u8>, RenderError> {
+    render_pixmap(map, frame, opts, None)?.encode_png().map_err(|e| RenderError::Encode(e.to_string()))
+}
+
+/// One forecast step's 1-sigma ellipse: mean, standard deviations, correlation (world frame), time.
+#[derive(Debug, Clone, Copy)]
+pub struct ForecastEllipse {
+    /// Mean x, metres.
+    pub x: f64,
+    /// Mean y, metres.
+    pub y: f64,
+    /// Standard deviation along world x, metres.
+    pub sigma_x: f64,
+    /// Standard deviation along world y, metres.
+    pub sigma_y: f64,
+    /// Correlation.
+    pub rho: f64,
+    /// Seconds ahead (colours it from blue at 0 s to pink at 3 s).
+    pub t: f64,
+}
+
+/// What a run's picture adds to the scene, as in the paper's figures: LiDAR points, detections with their
+/// forecasts; ground truth is drawn in grey.
+#[derive(Debug, Clone, Copy)]
+pub struct ForecastOverlay<'a> {
+    /// LiDAR returns above the ground, world x, y.
+    pub points: &'a [[f64; 2]],
+    /// Detection boxes and their forecast ellipses.
+    pub detections: &'a [(OrientedBox, Vec<ForecastEllipse>)],
+}
+
+/// [`render_scene`] with the run's overlay; returns the pixmap (for PNG or GIF frames).
+pub fn render_forecast(map: &MapElements, frame: &SceneFrame, opts: &RenderOptions, overlay: &ForecastOverlay) -> Result<Pixmap, RenderError> {
+    render_pixmap(map, frame, opts, Some(overlay))
+}
+
+fn render_pixmap(map: &MapElements, frame: &SceneFrame, opts: &RenderOptions, overlay: Option<&ForecastOverlay>) -> Result<Pixmap, RenderError> {
     let view = view_for(map, frame, opts)?;
     let mut pixmap = Pixmap::new(opts.width_px, opts.height_px)
         .ok_or(RenderError::BadSize { width: opts.width_px, height: opts.height_px })?;
     pixmap.fill(colour(BACKGROUND));
     draw_map(&mut pixmap, &view, map, &signal_states(frame));
-    draw_road_users(&mut pixmap, &view, frame, opts.show_ids);
+    match overlay {
+        None => draw_road_users(&mut pixmap, &view, frame, opts.show_ids),
+        Some(o) => draw_forecast_overlay(&mut pixmap, &view, frame, o),
+    }
     draw_overlay(&mut pixmap, &view, frame);
-    pixmap.encode_png().map_err(|e| RenderError::Encode(e.to_string()))
+    Ok(pixmap)
+}
+
+const GROUND_TRUTH: Rgb = [170, 170, 176];
+const POINT: Rgb = [60, 64, 72];
+const DETECTION: Rgb = [20, 60, 160];
+const FORECAST_START: Rgb = [40, 90, 230];
+const FORECAST_END: Rgb = [235, 60, 180];
+
+/// Ground truth in grey, points, forecast ellipses from blue (now) to pink (3 s), detection outlines, the ego.
+fn draw_forecast_overlay(pixmap: &mut Pixmap, view: &View, frame: &SceneFrame, o: &ForecastOverlay) {
+    for actor in &frame.actors {
+        draw_road_user(pixmap, view, &actor.bbox, GROUND_TRUTH, actor.class == ActorClass::Pedestrian);
+    }
+    let (w, h) = (pixmap.width() as f32, pixmap.height() as f32);
+    for p in o.points {
+        if let Some((x, y)) = view.px(*p).filter(|&(x, y)| x >= 1.0 && y >= 1.0 && x < w - 1.0 && y < h - 1.0) {
+            fill_rect(pixmap, x - 1.25, y - 1.25, 2.5, 2.5, POINT, 230);
+        }
+    }
+    for (det, ellipses) in o.detections {
+        for e in ellipses {
+            let u = (e.t / 3.0).clamp(0.0, 1.0) as f32;
+            let c = [0, 1, 2].map(|k| (f32::from(FORECAST_START[k]) * (1.0 - u) + f32::from(FORECAST_END[k]) * u) as u8);
+            if let Some(path) = ellipse_path(view, e) {
+                pixmap.stroke_path(&path, &paint(c, 170), &Stroke { width: 1.2, ..Stroke::default() }, Transform::identity(), None);
+            }
+        }
+        let corners = det.corners();
+        let mut b = PathBuilder::new();
+        for (i, c) in corners.iter().enumerate() {
+            let Some((x, y)) = view.px(*c) else { continue };
+            if i == 0 { b.move_to(x, y) } else { b.line_to(x, y) }
+        }
+        b.close();
+        if let Some(path) = b.finish() {
+            stroke(pixmap, &path, DETECTION, 1.5, None);
+        }
+    }
+    if let Some(sb) = draw_road_user(pixmap, view, &frame.ego.bbox(), EGO, false)
+        && let Some(path) = sb.outline()
+    {
+        stroke(pixmap, &path, darker(EGO, 0.45), 2.0, None);
+    }
+}
+
+/// The 1-sigma ellipse of a bivariate Gaussian as a closed path (eigen-axes of its covariance).
+fn ellipse_path(view: &View, e: &ForecastEllipse) -> Option<Path> {
+    let (a, d, b) = (e.sigma_x * e.sigma_x, e.sigma_y * e.sigma_y, e.rho * e.sigma_x * e.sigma_y);
+    let half_trace = (a + d) / 2.0;
+    let disc = (((a - d) / 2.0).powi(2) + b * b).sqrt();
+    let (l1, l2) = ((half_trace + disc).max(0.0).sqrt(), (half_trace - disc).max(0.0).sqrt());
+    let angle = 0.5 * (2.0 * b).atan2(a - d);
+    let (s, c) = angle.sin_cos();
+    let mut pb = PathBuilder::new();
+    for k in 0..=24 {
+        let th = f64::from(k) / 24.0 * std::f64::consts::TAU;
+        let (u, v) = (l1 * th.cos(), l2 * th.sin());
+        let (x, y) = view.px([e.x + c * u - s * v, e.y + s * u + c * v])?;
+        if k == 0 { pb.move_to(x, y) } else { pb.line_to(x, y) }
+    }
+    pb.close();
+    pb.finish()
 }
 
 /// Options that show the whole map: the bounding box of lane and junction outlines plus a 5 % margin on

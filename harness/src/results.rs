@@ -33,6 +33,11 @@ impl RunWriter {
         Ok(Self { dir, tmp, frames })
     }
 
+    /// The folder being written (pictures go here before `finish` moves it into place).
+    pub fn staging(&self) -> &Path {
+        &self.tmp
+    }
+
     /// Appends one frame to `frames.jsonl`.
     pub fn write_frame(&mut self, frame: &FrameRecord) -> Result<()> {
         serde_json::to_writer(&mut self.frames, frame)?;
