@@ -42,7 +42,8 @@ pub struct ScenarioArgs {
     /// Where runs go: `<root>/<scenario>/<run_id>/`.
     #[arg(long, default_value = "results")]
     results: PathBuf,
-    /// Run id (default: `<predictor>_<lidar>_s<seed>`).
+    /// Run id (default: `<predictor>_<lidar>_s<seed>`, then `_2`, `_3`, ... if taken; an explicit id is never
+    /// overwritten).
     #[arg(long)]
     run_id: Option<String>,
     /// Draw every Nth frame into bev/NNNNNN.png and scenario.gif (0: no pictures).
@@ -59,7 +60,12 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let seed = a.seed.unwrap_or(spec.seeds[0]);
     let profile = LidarProfile::resolve(a.lidar.as_deref().unwrap_or(&spec.lidar))?;
     let wanted = a.frames.unwrap_or_else(|| spec.num_frames());
-    let run_id = a.run_id.clone().unwrap_or_else(|| format!("{}_{}_s{seed}", serde_plain(&a.predictor), profile.name));
+    // An explicit --run-id is never overwritten; the default one gets _2, _3, ... when it exists already.
+    let run_id = a.run_id.clone().unwrap_or_else(|| {
+        let base = format!("{}_{}_s{seed}", serde_plain(&a.predictor), profile.name);
+        let taken = |id: &str| a.results.join(&spec.name).join(id).exists();
+        (1..).map(|n| if n == 1 { base.clone() } else { format!("{base}_{n}") }).find(|id| !taken(id)).unwrap_or(base)
+    });
     let mut writer = RunWriter::create(&a.results, &spec.name, &run_id)?;
     let mut sim = traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?;
     let bar = ProgressBar::new(wanted).with_style(
