@@ -1,15 +1,27 @@
 //! SpAGNN (Casas et al., ICRA 2020): joint detection and relational probabilistic forecasting, in burn 0.22.
 //!
-//! What exists:
-//! - [`rroi`]: Rotated RoI Align (heading-aligned 41 x 25 m regions at 1 m per pixel for the paper), built on
-//!   `grid_sample_2d`, differentiable with respect to the features.
-//! - [`transform`]: T_uv, moving an actor's output state (Gaussian + Von Mises per step) into another actor's
-//!   frame, over all pairs.
+//! - [`config`]: [`SpagnnConfig`] with the `paper`, `cpu` and `tiny` presets and the ablation [`Variant`]s.
+//! - [`backbone`]: the two-stream PIXOR-style backbone with GroupNorm and the header CNN_F.
+//! - [`detect`]: anchors, box coding, top-k + NMS decoding, detection targets, BCE with hard negative mining,
+//!   smooth L1.
+//! - [`rroi`]: Rotated RoI Align (heading-aligned 41 x 25 m regions), built on `grid_sample_2d`.
+//! - [`transform`]: T_uv, moving an actor's output state into another actor's frame, over all pairs.
+//! - [`relational`]: CNN_R, the initial output state and the spatially-aware GNN (K shared steps, GRU, max).
 //! - [`loss`]: the trajectory negative log-likelihood (bivariate Gaussian + Von Mises) with a stable log I0.
-//!
-//! Not yet: the two-stream backbone, the detection header and its losses, CNN_R, the GNN (edge, aggregate,
-//! GRU update, output), presets, training, inference.
+//! - [`model`]: the whole model, its multi-task loss with scheduled sampling, inference.
+//! - [`train`], [`checkpoint`]: one Adam iteration at a time; checkpoint folders.
 
+pub mod backbone;
+pub mod checkpoint;
+pub mod config;
+pub mod detect;
 pub mod loss;
+pub mod model;
+pub mod relational;
 pub mod rroi;
+pub mod train;
 pub mod transform;
+
+pub use config::{InputConfig, SpagnnConfig, Variant};
+pub use detect::{BevBox, Detection};
+pub use model::{ActorTarget, DetectionForecast, ForecastStep, SampleInput, Spagnn, TrainSample};

@@ -1,0 +1,187 @@
+//! Checkpoints: a folder with `config.json` (the [`SpagnnConfig`]), `model.bpk` (the weights, burnpack),
+//! `optimizer.bpk` (Adam's state, training checkpoints only) and `state.json` (iteration, loss history and the
+//! sha256 of the two weight files), each written to a temporary name and renamed, `state.json` last. A folder
+//! whose `state.json` does not match its weight files (a save cut short) is refused with a message saying so,
+//! as is one whose weights do not fit its configuration (truncated, from another preset, wrong shapes).
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::store::ModuleRecord;
+use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::config::SpagnnConfig;
+use crate::model::Spagnn;
+
+/// Weights file name.
+pub const MODEL_FILE: &str = "model.bpk";
+/// Optimizer state file name.
+pub const OPTIMIZER_FILE: &str = "optimizer.bpk";
+/// Configuration file name.
+pub const CONFIG_FILE: &str = "config.json";
+/// Training state file name.
+pub const STATE_FILE: &str = "state.json";
+
+/// Why a checkpoint could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The checkpoint's files do not belong together or do not fit its configuration.
+    #[error("{path}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+fn file_err(path: &Path, e: impl std::fmt::Display) -> CheckpointError {
+    CheckpointError::File { path: path.to_path_buf(), message: e.to_string() }
+}
+
+fn invalid(path: &Path, message: impl Into<String>) -> CheckpointError {
+    CheckpointError::Invalid { path: path.to_path_buf(), message: message.into() }
+}
+
+/// One logged iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LossPoint {
+    /// Iteration (after the update).
+    pub iteration: u64,
+    /// Classification term.
+    pub cls: f32,
+    /// Box regression term.
+    pub reg: f32,
+    /// Trajectory NLL term.
+    pub nll: f32,
+    /// Weighted total.
+    pub total: f32,
+}
+
+/// `state.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct TrainState {
+    /// Iterations done.
+    pub iteration: u64,
+    /// sha256 of `model.bpk`.
+    pub model_sha256: String,
+    /// sha256 of `optimizer.bpk` (empty when the checkpoint has none).
+    pub optimizer_sha256: String,
+    /// The training loss per logged iteration.
+    pub history: Vec<LossPoint>,
+    /// Validation results by iteration (free-form: the harness writes the metrics crate's report).
+    pub validation: Vec<serde_json::Value>,
+    /// The command line that made it.
+    pub command: String,
+    /// sha256 of the training set's manifest.
+    pub data_manifest_sha256: String,
+}
+
+/// sha256 of bytes, hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    fs::write(&tmp, bytes).and_then(|()| fs::rename(&tmp, path)).map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        file_err(path, e)
+    })
+}
+
+/// Saves a checkpoint into `dir` (created if needed): config, weights, optionally optimizer bytes, state.
+pub fn save(dir: &Path, cfg: &SpagnnConfig, model: &Spagnn, optimizer: Option<&[u8]>, state: &TrainState) -> Result<TrainState, CheckpointError> {
+    fs::create_dir_all(dir).map_err(|e| file_err(dir, e))?;
+    let model_bytes = model.clone().into_record().into_bytes().map_err(|e| file_err(&dir.join(MODEL_FILE), e))?;
+    let mut state = state.clone();
+    state.model_sha256 = sha256_hex(&model_bytes);
+    write_atomic(&dir.join(CONFIG_FILE), &serde_json::to_vec_pretty(cfg).map_err(|e| file_err(&dir.join(CONFIG_FILE), e))?)?;
+    write_atomic(&dir.join(MODEL_FILE), &model_bytes)?;
+    match optimizer {
+        Some(bytes) => {
+            state.optimizer_sha256 = sha256_hex(bytes);
+            write_atomic(&dir.join(OPTIMIZER_FILE), bytes)?;
+        }
+        None => {
+            state.optimizer_sha256.clear();
+            let _ = fs::remove_file(dir.join(OPTIMIZER_FILE));
+        }
+    }
+    write_atomic(&dir.join(STATE_FILE), &serde_json::to_vec_pretty(&state).map_err(|e| file_err(&dir.join(STATE_FILE), e))?)?;
+    Ok(state)
+}
+
+/// Reads and validates `config.json`.
+pub fn load_config(dir: &Path) -> Result<SpagnnConfig, CheckpointError> {
+    let path = dir.join(CONFIG_FILE);
+    let text = fs::read_to_string(&path).map_err(|e| file_err(&path, e))?;
+    let cfg: SpagnnConfig = serde_json::from_str(&text).map_err(|e| invalid(&path, format!("not a model configuration: {e}")))?;
+    cfg.validate().map_err(|e| invalid(&path, e.to_string()))?;
+    Ok(cfg)
+}
+
+/// Reads `state.json`.
+pub fn load_state(dir: &Path) -> Result<TrainState, CheckpointError> {
+    let path = dir.join(STATE_FILE);
+    let text = fs::read_to_string(&path).map_err(|e| file_err(&path, e))?;
+    serde_json::from_str(&text).map_err(|e| invalid(&path, format!("not a training state: {e}")))
+}
+
+/// A loaded checkpoint.
+pub struct Loaded {
+    /// Its configuration.
+    pub config: SpagnnConfig,
+    /// The model with the checkpoint's weights.
+    pub model: Spagnn,
+    /// Its state.
+    pub state: TrainState,
+    /// The optimizer bytes, when present and asked for.
+    pub optimizer: Option<Vec<u8>>,
+    /// sha256 of the weights.
+    pub model_sha256: String,
+}
+
+/// Loads `dir` onto `device`; with `optimizer`, also the optimizer state (required then).
+pub fn load(dir: &Path, device: &Device, optimizer: bool) -> Result<Loaded, CheckpointError> {
+    if !dir.is_dir() {
+        return Err(file_err(dir, "no such checkpoint folder"));
+    }
+    let config = load_config(dir)?;
+    let state = load_state(dir)?;
+    let model_path = dir.join(MODEL_FILE);
+    let bytes = fs::read(&model_path).map_err(|e| file_err(&model_path, e))?;
+    let model_sha256 = sha256_hex(&bytes);
+    if model_sha256 != state.model_sha256 {
+        return Err(invalid(&model_path, format!("its sha256 {model_sha256} is not the {} that state.json recorded: the save was cut short or the file was replaced", state.model_sha256)));
+    }
+    let record = ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| invalid(&model_path, format!("not a burnpack weight file ({e})")))?;
+    let model = Spagnn::new(&config, device).try_load_record(record).map_err(|e| {
+        invalid(&model_path, format!("the weights do not fit config.json (preset {}, variant {}): {e}", config.preset, config.variant.name()))
+    })?;
+    let optimizer = if optimizer {
+        let path = dir.join(OPTIMIZER_FILE);
+        let bytes = fs::read(&path).map_err(|e| file_err(&path, e))?;
+        if sha256_hex(&bytes) != state.optimizer_sha256 {
+            return Err(invalid(&path, "its sha256 is not the one state.json recorded: the save was cut short"));
+        }
+        Some(bytes)
+    } else {
+        None
+    };
+    Ok(Loaded { config, model, state, optimizer, model_sha256 })
+}

@@ -1,0 +1,440 @@
+//! The model's configuration: one serde struct, written as `config.json` beside every checkpoint, with the
+//! `paper` preset (every number of the paper's "Implementation details") and the `cpu` preset (the same
+//! structure with sizes scaled down for two CPU cores), plus `tiny` for tests.
+//!
+//! The input geometry (BEV channels, extent, cell size) is part of the configuration: a checkpoint only runs on
+//! the grid it was trained on, and [`SpagnnConfig::check_input`] says so in words.
+
+use serde::{Deserialize, Serialize};
+
+/// Future steps forecast: 0.1 s ... 3.0 s.
+pub const FUTURE_STEPS: usize = 30;
+/// Seconds between forecast steps.
+pub const STEP_S: f32 = 0.1;
+
+/// The second stage, as in the paper's Table III (ablation study).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Variant {
+    /// Feature indexing at the box centre of the header's map, a 2-layer MLP to the output; no RRoI, no GNN.
+    Mlp,
+    /// Rotated RoI Align + CNN_R + the 2-layer MLP (the GNN's initial output state is the output).
+    MlpRroi,
+    /// The GNN with messages from the two hidden states only (no spatial awareness).
+    Gnn,
+    /// The GNN with both boxes in the global (BEV) frame added to the messages.
+    GnnGlobalBoxes,
+    /// The GNN with the sender's box relative to the receiver's frame.
+    GnnRelativeBoxes,
+    /// The full model: relative boxes and the sender's output state transformed into the receiver's frame.
+    Spagnn,
+}
+
+impl Variant {
+    /// Every variant, in Table III's order.
+    pub const ALL: [Variant; 6] =
+        [Variant::Mlp, Variant::MlpRroi, Variant::Gnn, Variant::GnnGlobalBoxes, Variant::GnnRelativeBoxes, Variant::Spagnn];
+
+    /// The config-file name (`mlp`, `mlp_rroi`, ..., `spagnn`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Mlp => "mlp",
+            Variant::MlpRroi => "mlp_rroi",
+            Variant::Gnn => "gnn",
+            Variant::GnnGlobalBoxes => "gnn_global_boxes",
+            Variant::GnnRelativeBoxes => "gnn_relative_boxes",
+            Variant::Spagnn => "spagnn",
+        }
+    }
+
+    /// Parses [`Variant::name`].
+    pub fn parse(name: &str) -> Option<Variant> {
+        Variant::ALL.into_iter().find(|v| v.name() == name)
+    }
+
+    /// Whether the second stage runs the GNN.
+    pub fn uses_gnn(self) -> bool {
+        !matches!(self, Variant::Mlp | Variant::MlpRroi)
+    }
+}
+
+/// The BEV input the model was built for (sensor_sim's grid and map raster).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InputConfig {
+    /// LiDAR occupancy channels: sweeps x height slices.
+    pub lidar_channels: usize,
+    /// Map raster channels.
+    pub map_channels: usize,
+    /// Grid columns (x cells).
+    pub nx: usize,
+    /// Grid rows (y cells).
+    pub ny: usize,
+    /// x of column 0's outer edge, metres (LiDAR frame).
+    pub x_min_m: f32,
+    /// y of row 0's outer edge, metres.
+    pub y_min_m: f32,
+    /// Cell size, metres.
+    pub voxel_m: f32,
+}
+
+/// One stream of the backbone: four residual blocks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StreamConfig {
+    /// Convolution layers per residual block.
+    pub layers: [usize; 4],
+    /// Filters per block.
+    pub widths: [usize; 4],
+    /// Stride of each block's first convolution.
+    pub strides: [usize; 4],
+}
+
+/// Detection decoding.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DetectConfig {
+    /// Candidates kept by score before NMS (the paper: 200).
+    pub top_k: usize,
+    /// NMS IoU threshold, BEV rotated IoU (the paper: 0.1).
+    pub nms_iou: f64,
+    /// Detections below this score are dropped after NMS (inference).
+    pub score_threshold: f32,
+    /// Mean box length of the anchors, metres (box length = this x exp(regressed)).
+    pub anchor_length_m: f32,
+    /// Mean box width of the anchors, metres.
+    pub anchor_width_m: f32,
+}
+
+/// The Rotated RoI region and resolution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RroiRegion {
+    /// Metres ahead of the box centre (the paper: 31).
+    pub ahead_m: f32,
+    /// Metres behind (the paper: 10).
+    pub behind_m: f32,
+    /// Metres to each side (the paper: 12.5).
+    pub half_width_m: f32,
+    /// Metres per output pixel (the paper: 1).
+    pub pixel_m: f32,
+}
+
+/// The relational second stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GnnConfig {
+    /// Propagation steps K with shared parameters (the paper: 3).
+    pub steps: usize,
+    /// Filters of CNN_R's three stride-2 convolutions; the last is the hidden state size (the paper: 512).
+    pub cnn_r_widths: [usize; 3],
+    /// Hidden units of the 2-layer MLPs (initial output, output function O).
+    pub mlp_hidden: usize,
+    /// Hidden units of the 3-layer edge MLP; its output is the message size.
+    pub edge_hidden: usize,
+    /// Output size of the 2-layer MLP applied to the transformed output state T_uv(o_u).
+    pub state_embed: usize,
+}
+
+/// Training settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    /// Samples per iteration.
+    pub batch_size: usize,
+    /// Adam's learning rate per sample: lr = base_lr x batch_size (the paper: 1.25e-5).
+    pub base_lr: f64,
+    /// Iterations at which the probability of feeding ground-truth boxes to the second stage drops.
+    pub schedule_iters: [u64; 2],
+    /// Probability of ground-truth boxes before, between and after `schedule_iters` (the paper: 1, 0.7, 0.3).
+    pub schedule_probs: [f64; 3],
+    /// Hard negatives per positive anchor (the paper: 3).
+    pub negative_ratio: usize,
+    /// Negatives kept in a sample without positives.
+    pub min_negatives: usize,
+    /// Weights of the three loss terms: classification, box regression, trajectory NLL.
+    pub loss_weights: [f32; 3],
+    /// Gradient norm clip (None: no clipping).
+    pub grad_clip: Option<f32>,
+    /// Seed of initialization, sampling and scheduled sampling.
+    pub seed: u64,
+}
+
+/// The whole model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpagnnConfig {
+    /// Preset it started from (`paper`, `cpu`, `tiny`).
+    pub preset: String,
+    /// Second-stage variant.
+    pub variant: Variant,
+    /// The BEV input.
+    pub input: InputConfig,
+    /// LiDAR stream (the paper: layers 2, 2, 3, 6; filters 32, 64, 128, 256; strides 1, 2, 2, 2).
+    pub lidar_stream: StreamConfig,
+    /// Map stream (the paper: layers 2, 2, 3, 3; filters 16, 32, 64, 128; strides 1, 2, 2, 2).
+    pub map_stream: StreamConfig,
+    /// Stride of each stream's stem convolution, so that the blocks' outputs meet at 4x downsampling (as PIXOR).
+    pub stem_stride: usize,
+    /// Header CNN_F: convolutions and their filters (the paper: 4 of 256).
+    pub header_layers: usize,
+    /// Header filters.
+    pub header_width: usize,
+    /// Detection decoding.
+    pub detect: DetectConfig,
+    /// Rotated RoI Align region.
+    pub rroi: RroiRegion,
+    /// Second stage.
+    pub gnn: GnnConfig,
+    /// Forecast steps (0.1 s apart).
+    pub future_steps: usize,
+    /// Training.
+    pub train: TrainConfig,
+}
+
+/// Why a configuration is unusable.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// No preset of that name.
+    #[error("unknown preset '{0}' (paper, cpu, tiny)")]
+    UnknownPreset(String),
+    /// No variant of that name.
+    #[error("unknown variant '{0}' (mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn)")]
+    UnknownVariant(String),
+    /// A value out of range.
+    #[error("invalid configuration: {0}")]
+    Invalid(String),
+    /// The input does not match what the model was built for.
+    #[error("input mismatch: {0}")]
+    Input(String),
+}
+
+impl SpagnnConfig {
+    /// A preset by name (`paper`, `cpu`, `tiny`) for the given input, variant `spagnn`.
+    pub fn preset(name: &str, input: InputConfig) -> Result<Self, ConfigError> {
+        match name {
+            "paper" => Ok(Self::paper(input)),
+            "cpu" => Ok(Self::cpu(input)),
+            "tiny" => Ok(Self::tiny(input)),
+            other => Err(ConfigError::UnknownPreset(other.to_string())),
+        }
+    }
+
+    /// Every number of the paper's "Implementation details".
+    pub fn paper(input: InputConfig) -> Self {
+        Self {
+            preset: "paper".into(),
+            variant: Variant::Spagnn,
+            input,
+            lidar_stream: StreamConfig { layers: [2, 2, 3, 6], widths: [32, 64, 128, 256], strides: [1, 2, 2, 2] },
+            map_stream: StreamConfig { layers: [2, 2, 3, 3], widths: [16, 32, 64, 128], strides: [1, 2, 2, 2] },
+            stem_stride: 2,
+            header_layers: 4,
+            header_width: 256,
+            detect: DetectConfig { top_k: 200, nms_iou: 0.1, score_threshold: 0.05, anchor_length_m: 4.5, anchor_width_m: 2.0 },
+            rroi: RroiRegion { ahead_m: 31.0, behind_m: 10.0, half_width_m: 12.5, pixel_m: 1.0 },
+            gnn: GnnConfig { steps: 3, cnn_r_widths: [256, 384, 512], mlp_hidden: 256, edge_hidden: 256, state_embed: 64 },
+            future_steps: FUTURE_STEPS,
+            train: TrainConfig {
+                batch_size: 12,
+                base_lr: 1.25e-5,
+                schedule_iters: [10_000, 20_000],
+                schedule_probs: [1.0, 0.7, 0.3],
+                negative_ratio: 3,
+                min_negatives: 16,
+                loss_weights: [1.0, 1.0, 1.0],
+                grad_clip: None,
+                seed: 0,
+            },
+        }
+    }
+
+    /// The paper's structure (layer counts, K = 3, GRU, max aggregation, top-200 + NMS 0.1, 3:1 mining,
+    /// scheduled sampling 1.0 -> 0.7 -> 0.3) with sizes scaled for two CPU cores: filters halved in the backbone,
+    /// the header at 128, RRoI at 2 m per pixel over the same 41 x 25 m region (the cpu grid's 4x-downsampled
+    /// cell is 1.6 m, so 1 m pixels would only oversample it), CNN_R to 256 features, batch 2, and the
+    /// scheduled-sampling iterations scaled to a budget of about 6000 iterations. The learning rate follows
+    /// the paper's rule (base x batch) with a larger base: at the paper's 1.25e-5 a model needs the paper's
+    /// ~10^5 iterations, which two cores do not have (see the training note in models/).
+    pub fn cpu(input: InputConfig) -> Self {
+        let paper = Self::paper(input);
+        Self {
+            preset: "cpu".into(),
+            lidar_stream: StreamConfig { widths: [16, 32, 64, 128], ..paper.lidar_stream.clone() },
+            map_stream: StreamConfig { widths: [8, 16, 32, 64], ..paper.map_stream.clone() },
+            header_width: 128,
+            rroi: RroiRegion { pixel_m: 2.0, ..paper.rroi.clone() },
+            gnn: GnnConfig { steps: 3, cnn_r_widths: [128, 192, 256], mlp_hidden: 128, edge_hidden: 128, state_embed: 32 },
+            train: TrainConfig { batch_size: 2, base_lr: 2.5e-4, schedule_iters: [1500, 3000], ..paper.train.clone() },
+            ..paper
+        }
+    }
+
+    /// The smallest model of the same structure, for tests: a few filters per layer, one layer per block.
+    pub fn tiny(input: InputConfig) -> Self {
+        let paper = Self::paper(input);
+        Self {
+            preset: "tiny".into(),
+            lidar_stream: StreamConfig { layers: [1, 1, 1, 1], widths: [8, 8, 16, 16], strides: [1, 2, 2, 2] },
+            map_stream: StreamConfig { layers: [1, 1, 1, 1], widths: [4, 4, 8, 8], strides: [1, 2, 2, 2] },
+            header_layers: 2,
+            header_width: 16,
+            rroi: RroiRegion { ahead_m: 12.0, behind_m: 4.0, half_width_m: 4.0, pixel_m: 2.0 },
+            gnn: GnnConfig { steps: 3, cnn_r_widths: [16, 16, 32], mlp_hidden: 32, edge_hidden: 32, state_embed: 16 },
+            train: TrainConfig { batch_size: 1, base_lr: 2e-3, schedule_iters: [100, 200], ..paper.train.clone() },
+            ..paper
+        }
+    }
+
+    /// Checks every value that would otherwise make a layer fail.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
+        let i = &self.input;
+        if i.lidar_channels == 0 || i.nx == 0 || i.ny == 0 {
+            return bad(format!("input has {} LiDAR channels on {} x {} cells", i.lidar_channels, i.ny, i.nx));
+        }
+        if !(i.voxel_m.is_finite() && i.voxel_m > 0.0 && i.x_min_m.is_finite() && i.y_min_m.is_finite()) {
+            return bad(format!("input cell {} m at ({}, {})", i.voxel_m, i.x_min_m, i.y_min_m));
+        }
+        for (name, s) in [("lidar_stream", &self.lidar_stream), ("map_stream", &self.map_stream)] {
+            if s.layers.contains(&0) || s.widths.contains(&0) || s.strides.contains(&0) {
+                return bad(format!("{name}: layers, widths and strides must be >= 1"));
+            }
+        }
+        if self.stem_stride == 0 || self.header_width == 0 || self.header_layers == 0 {
+            return bad("stem_stride, header_layers and header_width must be >= 1".into());
+        }
+        if self.detect.top_k == 0 || !(0.0..=1.0).contains(&self.detect.nms_iou) {
+            return bad(format!("detect: top_k {} and nms_iou {} (0..1)", self.detect.top_k, self.detect.nms_iou));
+        }
+        let r = &self.rroi;
+        if [r.ahead_m, r.behind_m, r.half_width_m].iter().any(|v| !v.is_finite() || *v < 0.0) || !(r.pixel_m > 0.0) {
+            return bad("rroi: extents must be >= 0 and pixel_m > 0".into());
+        }
+        let g = &self.gnn;
+        if g.cnn_r_widths.contains(&0) || g.mlp_hidden == 0 || g.edge_hidden == 0 || g.state_embed == 0 {
+            return bad("gnn: every width must be >= 1".into());
+        }
+        if self.future_steps == 0 {
+            return bad("future_steps must be >= 1".into());
+        }
+        let t = &self.train;
+        if t.batch_size == 0 || !(t.base_lr > 0.0) || t.schedule_probs.iter().any(|p| !(0.0..=1.0).contains(p)) {
+            return bad("train: batch_size >= 1, base_lr > 0, schedule_probs in [0, 1]".into());
+        }
+        Ok(())
+    }
+
+    /// Refuses an input of another geometry than the model's.
+    pub fn check_input(&self, other: &InputConfig) -> Result<(), ConfigError> {
+        if &self.input != other {
+            return Err(ConfigError::Input(format!(
+                "the model was built for {} LiDAR + {} map channels on {} x {} cells of {} m from ({}, {}), the input has {} + {} on {} x {} of {} m from ({}, {})",
+                self.input.lidar_channels,
+                self.input.map_channels,
+                self.input.ny,
+                self.input.nx,
+                self.input.voxel_m,
+                self.input.x_min_m,
+                self.input.y_min_m,
+                other.lidar_channels,
+                other.map_channels,
+                other.ny,
+                other.nx,
+                other.voxel_m,
+                other.x_min_m,
+                other.y_min_m
+            )));
+        }
+        Ok(())
+    }
+
+    /// Learning rate: `base_lr x batch_size` (the paper's rule).
+    pub fn learning_rate(&self) -> f64 {
+        self.train.base_lr * self.train.batch_size as f64
+    }
+
+    /// Probability of feeding ground-truth boxes to the second stage at `iteration`.
+    pub fn gt_box_probability(&self, iteration: u64) -> f64 {
+        let [a, b] = self.train.schedule_iters;
+        let [p0, p1, p2] = self.train.schedule_probs;
+        if iteration < a {
+            p0
+        } else if iteration < b {
+            p1
+        } else {
+            p2
+        }
+    }
+
+    /// Downsampling of the backbone output (and of the anchors): the stem's stride times the second block's.
+    pub fn feature_stride(&self) -> usize {
+        self.stem_stride * self.lidar_stream.strides[0] * self.lidar_stream.strides[1]
+    }
+
+    /// Size of one feature-map (anchor) cell, metres.
+    pub fn feature_cell_m(&self) -> f32 {
+        self.input.voxel_m * self.feature_stride() as f32
+    }
+
+    /// Feature-map rows and columns for the configured input.
+    pub fn feature_size(&self) -> (usize, usize) {
+        let s = self.feature_stride();
+        (self.input.ny.div_ceil(s), self.input.nx.div_ceil(s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn cpu_input() -> InputConfig {
+        InputConfig { lidar_channels: 50, map_channels: 17, nx: 175, ny: 100, x_min_m: -35.0, y_min_m: -20.0, voxel_m: 0.4 }
+    }
+
+    #[test]
+    fn paper_preset_keeps_the_papers_numbers() {
+        let c = SpagnnConfig::paper(cpu_input());
+        assert_eq!(c.lidar_stream.layers, [2, 2, 3, 6]);
+        assert_eq!(c.lidar_stream.widths, [32, 64, 128, 256]);
+        assert_eq!(c.map_stream.layers, [2, 2, 3, 3]);
+        assert_eq!(c.map_stream.widths, [16, 32, 64, 128]);
+        assert_eq!((c.header_layers, c.header_width), (4, 256));
+        assert_eq!((c.detect.top_k, c.detect.nms_iou), (200, 0.1));
+        assert_eq!((c.rroi.ahead_m, c.rroi.behind_m, c.rroi.half_width_m, c.rroi.pixel_m), (31.0, 10.0, 12.5, 1.0));
+        assert_eq!(c.gnn.steps, 3);
+        assert_eq!(c.gnn.cnn_r_widths[2], 512);
+        assert_eq!(c.train.negative_ratio, 3);
+        assert_eq!(c.train.schedule_probs, [1.0, 0.7, 0.3]);
+        assert_eq!(c.train.schedule_iters, [10_000, 20_000]);
+        assert!((c.learning_rate() - 1.5e-4).abs() < 1e-12, "12 x 1.25e-5");
+        assert_eq!(c.feature_stride(), 4);
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn cpu_preset_changes_only_sizes() {
+        let p = SpagnnConfig::paper(cpu_input());
+        let c = SpagnnConfig::cpu(cpu_input());
+        assert_eq!(c.lidar_stream.layers, p.lidar_stream.layers);
+        assert_eq!(c.map_stream.layers, p.map_stream.layers);
+        assert_eq!(c.header_layers, p.header_layers);
+        assert_eq!(c.gnn.steps, p.gnn.steps);
+        assert_eq!(c.detect, p.detect);
+        assert_eq!(c.train.schedule_probs, p.train.schedule_probs);
+        assert_eq!(c.train.negative_ratio, p.train.negative_ratio);
+        assert_eq!(c.feature_size(), (25, 44));
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn schedule_and_names() {
+        let c = SpagnnConfig::paper(cpu_input());
+        assert_eq!(c.gt_box_probability(0), 1.0);
+        assert_eq!(c.gt_box_probability(10_000), 0.7);
+        assert_eq!(c.gt_box_probability(25_000), 0.3);
+        for v in Variant::ALL {
+            assert_eq!(Variant::parse(v.name()), Some(v));
+            let json = serde_json::to_string(&v).unwrap();
+            assert_eq!(json, format!("\"{}\"", v.name()));
+        }
+        assert!(SpagnnConfig::preset("huge", cpu_input()).is_err());
+        let mut other = cpu_input();
+        other.nx = 200;
+        let err = c.check_input(&other).unwrap_err().to_string();
+        assert!(err.contains("175") && err.contains("200"), "{err}");
+    }
+}

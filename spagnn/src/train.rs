@@ -1,0 +1,132 @@
+//! One training iteration at a time: Adam at the paper's learning-rate rule, scheduled sampling of
+//! ground-truth boxes versus detections for the second stage, gradients through the GNN into the backbone, a
+//! refusal to apply a non-finite loss. The loop around it (data order, progress, validation, checkpoint
+//! cadence) belongs to the caller (`harness train`).
+//!
+//! Every random choice of iteration `i` comes from a generator seeded by `(seed, i)`, so a run resumed from a
+//! checkpoint makes the same choices as one that never stopped.
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::grad_clipping::GradientClippingConfig;
+use burn::tensor::Device;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::checkpoint::{self, CheckpointError, LossPoint, TrainState};
+use crate::config::SpagnnConfig;
+use crate::model::{Spagnn, TrainSample};
+
+/// Why an iteration was not applied.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// A loss term was NaN or infinite; the update was not applied.
+    #[error("iteration {iteration}: the {term} loss is {value}; the update was not applied (the last checkpoint is the last good state)")]
+    NonFinite {
+        /// The iteration that failed.
+        iteration: u64,
+        /// `cls`, `reg` or `nll`.
+        term: &'static str,
+        /// Its value.
+        value: f32,
+    },
+    /// A checkpoint could not be read or written.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+}
+
+/// A generator for iteration `iteration` of a run seeded `seed`.
+pub fn iteration_rng(seed: u64, iteration: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed ^ iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+/// The model, its optimizer and the iteration count.
+pub struct Trainer {
+    /// The configuration.
+    pub config: SpagnnConfig,
+    /// The model, on an autodiff device.
+    pub model: Spagnn,
+    optim: ModuleOptimizer,
+    device: Device,
+    /// Iterations done.
+    pub iteration: u64,
+    /// Logged loss terms.
+    pub state: TrainState,
+}
+
+fn adam(cfg: &SpagnnConfig) -> ModuleOptimizer {
+    let adam = AdamConfig::new();
+    let adam = match cfg.train.grad_clip {
+        Some(n) => adam.with_grad_clipping(Some(GradientClippingConfig::Norm(n))),
+        None => adam,
+    };
+    adam.init()
+}
+
+impl Trainer {
+    /// A fresh model (weights from `cfg.train.seed`) on `device` (autodiff is added here).
+    pub fn new(cfg: SpagnnConfig, device: &Device) -> Self {
+        let device = device.clone().autodiff();
+        device.seed(cfg.train.seed);
+        let model = Spagnn::new(&cfg, &device);
+        let optim = adam(&cfg);
+        Self { config: cfg, model, optim, device, iteration: 0, state: TrainState::default() }
+    }
+
+    /// Resumes from a training checkpoint (weights, optimizer state, iteration, history).
+    pub fn resume(dir: &std::path::Path, device: &Device) -> Result<Self, TrainError> {
+        let device = device.clone().autodiff();
+        let loaded = checkpoint::load(dir, &device, true)?;
+        let optim = adam(&loaded.config);
+        let bytes = loaded.optimizer.unwrap_or_default();
+        let optim = optim.from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| CheckpointError::Invalid {
+            path: dir.join(checkpoint::OPTIMIZER_FILE),
+            message: format!("not an optimizer state of this model ({e})"),
+        })?;
+        Ok(Self { config: loaded.config, model: loaded.model, optim, device, iteration: loaded.state.iteration, state: loaded.state })
+    }
+
+    /// The autodiff device.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// One iteration on `samples` (a batch). Returns the logged terms and whether each sample's second stage
+    /// got ground-truth boxes.
+    pub fn step(&mut self, samples: &[&TrainSample]) -> Result<(LossPoint, Vec<bool>), TrainError> {
+        let p = self.config.gt_box_probability(self.iteration);
+        let mut rng = iteration_rng(self.config.train.seed, self.iteration);
+        let use_gt: Vec<bool> = samples.iter().map(|_| rng.random_bool(p)).collect();
+        let terms = self.model.loss(&self.config, samples, &use_gt, &self.device);
+        let scalar = |t: &burn::tensor::Tensor<1>| t.clone().into_data().convert::<f32>().try_to_vec::<f32>().ok().and_then(|v| v.first().copied()).unwrap_or(f32::NAN);
+        let (cls, reg, nll) = (scalar(&terms.cls), scalar(&terms.reg), scalar(&terms.nll));
+        for (term, value) in [("cls", cls), ("reg", reg), ("nll", nll)] {
+            if !value.is_finite() {
+                return Err(TrainError::NonFinite { iteration: self.iteration + 1, term, value });
+            }
+        }
+        let total = scalar(&terms.total);
+        let grads = terms.total.backward();
+        let grads = GradientsParams::from_grads(grads, &self.model);
+        let lr = self.config.learning_rate();
+        self.model = self.optim.step(lr, self.model.clone(), grads);
+        self.iteration += 1;
+        let point = LossPoint { iteration: self.iteration, cls, reg, nll, total };
+        self.state.history.push(point);
+        Ok((point, use_gt))
+    }
+
+    /// The model without autodiff, for validation and inference.
+    pub fn inference_model(&self) -> Spagnn {
+        self.model.valid()
+    }
+
+    /// Saves a training checkpoint (with the optimizer state) into `dir`.
+    pub fn save(&mut self, dir: &std::path::Path) -> Result<(), TrainError> {
+        let bytes = self.optim.into_bytes().map_err(|e| CheckpointError::File { path: dir.join(checkpoint::OPTIMIZER_FILE), message: e.to_string() })?;
+        self.state.iteration = self.iteration;
+        let bytes: &[u8] = &bytes;
+        self.state = checkpoint::save(dir, &self.config, &self.model.valid(), Some(bytes), &self.state)?;
+        Ok(())
+    }
+}
