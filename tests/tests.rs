@@ -10,3 +10,4 @@ mod generate;
 mod scenario;
 mod scenarios;
 mod sumo_fcd;
+mod train;

@@ -41,6 +41,27 @@ enum BenchWhat {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// Forward and train step per sample of the model on burn vs the identical network in PyTorch CPU.
+    Model {
+        /// Presets, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "cpu,paper")]
+        preset: Vec<String>,
+        /// Second-stage variant.
+        #[arg(long, default_value = "spagnn")]
+        variant: String,
+        /// Boxes fed to the second stage.
+        #[arg(long, default_value_t = 20)]
+        actors: usize,
+        /// Untimed repetitions first.
+        #[arg(long, default_value_t = 2)]
+        warmup: usize,
+        /// Timed repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        iters: usize,
+        /// Skip the PyTorch side.
+        #[arg(long)]
+        no_peer: bool,
+    },
 }
 
 /// `harness bench`.
@@ -48,6 +69,7 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
     match &a.what {
         BenchWhat::Traffic { scenario, seed, steps, repeat } => bench_traffic(scenario, *seed, *steps, *repeat),
         BenchWhat::Lidar { profile, repeat, seed } => crate::bench_lidar::bench_lidar(profile, *repeat, *seed),
+        BenchWhat::Model { preset, variant, actors, warmup, iters, no_peer } => crate::bench_model::bench_model(preset, variant, *actors, *warmup, *iters, *no_peer),
     }
 }
 

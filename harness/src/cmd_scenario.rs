@@ -2,11 +2,14 @@
 //! actors it sees) -> predictor -> metrics, each frame scored once its 3 s future is known; the run is
 //! written to `results/<scenario>/<run_id>/` (run.json, frames.jsonl, metrics.json) and summarised.
 //!
-//! Today the predictors are the named baselines (`const-velocity`, `oracle`) and the ego is driven by SUMO
-//! (the loop is closed through the sensor only); SpAGNN and the forecast-aware ego come with their issues.
+//! Predictors: the model (`spagnn` and its ablation variants, from a checkpoint) and the named baselines
+//! (`const-velocity`, `oracle`). The ego is driven by SUMO (the loop is closed through the sensor only).
+//! A learned predictor sees each frame when it is simulated (its sweep history and the map around the ego),
+//! never the future; the record is written once the 3 s future is known, for the metrics.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -15,6 +18,7 @@ use metrics::{ActorRecord, EgoPose, EvalConfig, FrameRecord, MetricsReport, eval
 use scene::{EgoCommand, SceneFrame};
 use sensor_sim::{LidarProfile, cast_sweep, is_visible, points_per_actor};
 
+use crate::model_predictor::ModelPredictor;
 use crate::predictors::{Predictor, STEPS, box_record, predict};
 use crate::results::RunWriter;
 use crate::scenario_arg::ScenarioArg;
@@ -28,8 +32,11 @@ pub struct ScenarioArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// The forecaster.
-    #[arg(long, value_enum, default_value_t = Predictor::ConstVelocity)]
+    #[arg(long, value_enum, default_value_t = Predictor::Spagnn)]
     predictor: Predictor,
+    /// Checkpoint folder of a learned predictor (default: models/<variant>_cpu).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
     /// LiDAR profile (default: the scenario's).
     #[arg(long)]
     lidar: Option<String>,
@@ -66,8 +73,33 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         let taken = |id: &str| a.results.join(&spec.name).join(id).exists();
         (1..).map(|n| if n == 1 { base.clone() } else { format!("{base}_{n}") }).find(|id| !taken(id)).unwrap_or(base)
     });
-    let mut writer = RunWriter::create(&a.results, &spec.name, &run_id)?;
+    let m = profile.mount;
+    let mount = sensor_sim::EgoFromLidar::new(m.x_m, m.y_m, m.z_m, m.yaw_deg.to_radians());
+    let checkpoint = match (a.predictor.default_checkpoint(), &a.checkpoint) {
+        (None, Some(_)) => anyhow::bail!("--checkpoint is for a learned predictor, not {}", serde_plain(&a.predictor)),
+        (None, None) => None,
+        (Some(_), Some(dir)) => Some(dir.clone()),
+        (Some(default), None) => Some(default),
+    };
+    if let Some(dir) = &checkpoint {
+        // Refuse a missing or broken checkpoint before anything is simulated or written.
+        spagnn::checkpoint::load_config(dir).with_context(|| format!("predictor {}: no usable checkpoint at {} (train one with `harness train --out {}`)", serde_plain(&a.predictor), dir.display(), dir.display()))?;
+    }
     let mut sim = traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?;
+    let mut model = match &checkpoint {
+        Some(dir) => {
+            let p = ModelPredictor::load(dir, sim.map(), mount)?;
+            if Some(p.config.variant) != a.predictor.variant() {
+                anyhow::bail!("--predictor {} but the checkpoint {} is variant {}", serde_plain(&a.predictor), dir.display(), p.config.variant.name());
+            }
+            Some(p)
+        }
+        None => None,
+    };
+    // The evaluated region: the model's BEV grid (the cpu grid for the baselines), so that every predictor is
+    // scored on the same actors.
+    let eval_grid = model.as_ref().map(|m| m.grid.clone()).unwrap_or_else(sensor_sim::BevGrid::cpu);
+    let mut writer = RunWriter::create(&a.results, &spec.name, &run_id)?;
     let bar = ProgressBar::new(wanted).with_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames {per_sec} eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
@@ -78,15 +110,20 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let mut history: BTreeMap<String, VecDeque<u32>> = BTreeMap::new();
     let mut pictures = Pictures::new(writer.staging(), a.pictures)?;
     let mut picture_points: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
-    let m = profile.mount;
-    let mount = sensor_sim::EgoFromLidar::new(m.x_m, m.y_m, m.z_m, m.yaw_deg.to_radians());
     let mut records = Vec::new();
+    let mut model_dets: Vec<Vec<metrics::DetectionRecord>> = Vec::new();
+    let mut times = StageTimes::default();
     let mut ended = false;
     while (records.len() as u64) < wanted {
         if !ended && frames.len() < records.len() + STEPS + 1 {
-            match sim.next_frame(&EgoCommand::default())? {
+            let t0 = Instant::now();
+            let next = sim.next_frame(&EgoCommand::default())?;
+            times.traffic.push(t0.elapsed().as_secs_f64());
+            match next {
                 Some(f) => {
+                    let t1 = Instant::now();
                     let sweep = cast_sweep(&profile, frames.last(), &f, &[], seed);
+                    times.lidar.push(t1.elapsed().as_secs_f64());
                     points.push(points_per_actor(&sweep, f.actors.len()));
                     if pictures.wants(frames.len()) {
                         let w = mount.world_from_lidar(f.ego.pose());
@@ -98,6 +135,13 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
                             .collect();
                         picture_points.insert(frames.len(), above);
                     }
+                    if let Some(mp) = model.as_mut() {
+                        let before = mp.times;
+                        model_dets.push(mp.predict(&f, sweep)?);
+                        times.voxels.push(mp.times.voxels_s - before.voxels_s);
+                        times.map.push(mp.times.map_s - before.map_s);
+                        times.model.push(mp.times.model_s - before.model_s);
+                    }
                     frames.push(f);
                     continue;
                 }
@@ -108,7 +152,17 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         if k >= frames.len() {
             break;
         }
-        let record = frame_record(&frames, k, &points[k], &mut history, a.predictor);
+        let t2 = Instant::now();
+        let in_range = in_region(&eval_grid, &mount, &frames[k]);
+        let detections = match a.predictor.baseline() {
+            Some(b) => {
+                let seen: Vec<u32> = points[k].iter().zip(&in_range).map(|(&p, &r)| if r { p } else { 0 }).collect();
+                predict(b, &frames, k, &seen)
+            }
+            None => std::mem::take(&mut model_dets[k]),
+        };
+        let record = frame_record(&frames, k, &points[k], &in_range, &mut history, detections);
+        times.metrics.push(t2.elapsed().as_secs_f64());
         if let Some(pts) = picture_points.remove(&k) {
             pictures.draw(sim.map(), &frames[k], &record, &pts)?;
         }
@@ -118,7 +172,9 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     let cfg = EvalConfig { recall: a.recall, ..EvalConfig::default() };
+    let t3 = Instant::now();
     let report = evaluate(&records, &cfg)?;
+    let eval_s = t3.elapsed().as_secs_f64();
     pictures.finish()?;
     if a.pictures > 0 {
         for (name, png) in crate::cmd_eval::plots(&records, &report, &cfg)? {
@@ -126,29 +182,81 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         }
     }
     let run = serde_json::json!({
-        "scenario": spec.name, "scenario_dir": spec.dir, "seed": seed, "predictor": a.predictor, "checkpoint": null,
+        "scenario": spec.name, "scenario_dir": spec.dir, "seed": seed, "predictor": a.predictor,
+        "checkpoint": model.as_ref().map(|m| serde_json::json!({"dir": m.dir, "sha256": m.sha256, "preset": m.config.preset, "variant": m.config.variant.name()})),
+        "grid": model.as_ref().map(|m| m.config.input.clone()),
         "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": "sumo",
         "crate_version": env!("CARGO_PKG_VERSION"), "git_commit": git_commit(),
     });
     let dir = writer.finish(&run, &report)?;
     drop(sim);
     print_summary(&spec.name, seed, a.predictor, records.len(), &report);
+    times.print(eval_s, records.len());
     println!("results in {}", dir.display());
     Ok(())
 }
 
-fn frame_record(frames: &[SceneFrame], k: usize, points: &[u32], history: &mut BTreeMap<String, VecDeque<u32>>, predictor: Predictor) -> FrameRecord {
+/// Per-frame seconds of each stage of the loop.
+#[derive(Default)]
+struct StageTimes {
+    traffic: Vec<f64>,
+    lidar: Vec<f64>,
+    voxels: Vec<f64>,
+    map: Vec<f64>,
+    model: Vec<f64>,
+    metrics: Vec<f64>,
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() { 0.0 } else { s[s.len() / 2] }
+}
+
+impl StageTimes {
+    /// The per-stage breakdown: median and mean ms per frame; the evaluation at the end is spread over the frames.
+    fn print(&self, eval_s: f64, frames: usize) {
+        let n = self.traffic.len();
+        let per_frame: Vec<f64> = (0..n)
+            .map(|i| [&self.traffic, &self.lidar, &self.voxels, &self.map, &self.model, &self.metrics].iter().map(|v| v.get(i).copied().unwrap_or(0.0)).sum::<f64>())
+            .collect();
+        println!("  stage times per frame (median / mean ms):");
+        for (name, v) in [("traffic", &self.traffic), ("LiDAR", &self.lidar), ("compensation + voxels", &self.voxels), ("map raster", &self.map), ("model", &self.model), ("metrics (records)", &self.metrics)] {
+            if !v.is_empty() {
+                println!("    {name:<24} {:>8.2} / {:>8.2}", median(v) * 1e3, v.iter().sum::<f64>() / v.len() as f64 * 1e3);
+            }
+        }
+        println!("    {:<24} {:>8.2} total for {frames} frames", "metrics (evaluation)", eval_s * 1e3);
+        let whole = median(&per_frame);
+        println!("    {:<24} {:>8.2} / {:>8.2}  ({:.2}x real time at 0.1 s per frame)", "whole frame", whole * 1e3, per_frame.iter().sum::<f64>() / n.max(1) as f64 * 1e3, if whole > 0.0 { 0.1 / whole } else { 0.0 });
+    }
+}
+
+/// Whether each actor's centre lies inside `grid` around the ego (current LiDAR frame).
+fn in_region(grid: &sensor_sim::BevGrid, mount: &sensor_sim::EgoFromLidar, f: &SceneFrame) -> Vec<bool> {
+    let lidar_from_world = mount.world_from_lidar(f.ego.pose()).inverse();
+    f.actors
+        .iter()
+        .map(|a| {
+            let [x, y] = lidar_from_world.apply(a.bbox.x, a.bbox.y);
+            grid.cell_of(x, y).is_some()
+        })
+        .collect()
+}
+
+fn frame_record(frames: &[SceneFrame], k: usize, points: &[u32], in_range: &[bool], history: &mut BTreeMap<String, VecDeque<u32>>, detections: Vec<metrics::DetectionRecord>) -> FrameRecord {
     let f = &frames[k];
     let actors = f
         .actors
         .iter()
         .zip(points)
-        .map(|(a, &p)| {
+        .zip(in_range)
+        .map(|((a, &p), &in_range)| {
             let past = history.entry(a.id.clone()).or_default();
             let visible = is_visible(p, past.make_contiguous());
             past.push_front(p);
             past.truncate(PAST_SWEEPS);
-            ActorRecord { id: a.id.clone(), bbox: box_record(a), visible, points: p }
+            ActorRecord { id: a.id.clone(), bbox: box_record(a), visible, points: p, in_range }
         })
         .collect();
     FrameRecord {
@@ -156,7 +264,7 @@ fn frame_record(frames: &[SceneFrame], k: usize, points: &[u32], history: &mut B
         t: f.t,
         ego: EgoPose { x: f.ego.x, y: f.ego.y, heading: f.ego.heading },
         actors,
-        detections: predict(predictor, frames, k, points),
+        detections,
     }
 }
 

@@ -1,15 +1,19 @@
 //! `harness`: the interplay command line. `main` only parses, dispatches and maps errors to exit codes.
 
 mod bench_lidar;
+mod bench_model;
 mod cmd_bench;
 mod cmd_eval;
 mod cmd_generate;
 mod cmd_record;
 mod cmd_render;
 mod cmd_scenario;
+mod cmd_train;
 mod font;
 mod geometry;
 mod interaction;
+mod model_io;
+mod model_predictor;
 mod plot;
 mod predictors;
 mod render;
@@ -44,6 +48,8 @@ enum Command {
     /// One sequence of `generate` (run by it in a child process).
     #[command(hide = true)]
     GenerateSequence(cmd_generate::SequenceArgs),
+    /// Train the model on a training set, checkpointing as it goes (resumable).
+    Train(cmd_train::TrainArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Benchmarks, each beside its peer, printing both and the ratio.
@@ -61,6 +67,7 @@ fn main() -> ExitCode {
         Command::Record(a) => cmd_record::record(&a),
         Command::Render(a) => cmd_render::render(&a),
         Command::Inspect(a) => cmd_record::inspect(&a),
+        Command::Train(a) => cmd_train::train(&a),
         Command::Eval(a) => cmd_eval::eval(&a),
         Command::Generate(a) => cmd_generate::generate(&a),
         Command::GenerateSequence(a) => cmd_generate::generate_sequence(&a),

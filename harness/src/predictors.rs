@@ -17,10 +17,61 @@ const DT_S: f64 = 0.1;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Predictor {
+    /// The full model (the committed checkpoint models/spagnn_cpu, or --checkpoint).
+    Spagnn,
+    /// Ablation: feature indexing at the anchor + MLP (models/mlp_cpu).
+    Mlp,
+    /// Ablation: Rotated RoI Align + CNN_R + MLP (models/mlp_rroi_cpu).
+    MlpRroi,
+    /// Ablation: GNN without spatial awareness (models/gnn_cpu).
+    Gnn,
+    /// Ablation: GNN with global boxes (models/gnn_global_boxes_cpu).
+    GnnGlobalBoxes,
+    /// Ablation: GNN with relative boxes (models/gnn_relative_boxes_cpu).
+    GnnRelativeBoxes,
     /// Ground-truth boxes of the actors the LiDAR sees, straight-line future.
     ConstVelocity,
     /// Ground-truth boxes of the actors the LiDAR sees, their true future.
     Oracle,
+}
+
+/// The predictors that need no model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Baseline {
+    /// Ground-truth boxes, straight-line future.
+    ConstVelocity,
+    /// Ground-truth boxes, true future.
+    Oracle,
+}
+
+impl Predictor {
+    /// The model variant a learned predictor runs (`None` for the baselines).
+    pub fn variant(self) -> Option<spagnn::Variant> {
+        use spagnn::Variant as V;
+        Some(match self {
+            Predictor::Spagnn => V::Spagnn,
+            Predictor::Mlp => V::Mlp,
+            Predictor::MlpRroi => V::MlpRroi,
+            Predictor::Gnn => V::Gnn,
+            Predictor::GnnGlobalBoxes => V::GnnGlobalBoxes,
+            Predictor::GnnRelativeBoxes => V::GnnRelativeBoxes,
+            Predictor::ConstVelocity | Predictor::Oracle => return None,
+        })
+    }
+
+    /// The baseline a non-learned predictor is.
+    pub fn baseline(self) -> Option<Baseline> {
+        match self {
+            Predictor::ConstVelocity => Some(Baseline::ConstVelocity),
+            Predictor::Oracle => Some(Baseline::Oracle),
+            _ => None,
+        }
+    }
+
+    /// The committed checkpoint of a learned predictor: `models/<variant>_cpu`.
+    pub fn default_checkpoint(self) -> Option<std::path::PathBuf> {
+        self.variant().map(|v| traffic::pyenv::project_root().join("models").join(format!("{}_cpu", v.name())))
+    }
 }
 
 /// The constant-velocity baseline's law: along-track sigma 0.2 m + 1.0 m/s, cross-track 0.2 m + 0.25 m/s,
@@ -46,7 +97,7 @@ fn world_law(heading: f64, along: f64, cross: f64) -> (f64, f64, f64) {
 
 /// Detections with forecasts for `frames[k]`, seen actors only (`points[i] >= 1` for `frames[k].actors[i]`).
 /// `frames` must reach 3 s past `k` for the oracle (absent futures end its forecast early).
-pub fn predict(predictor: Predictor, frames: &[SceneFrame], k: usize, points: &[u32]) -> Vec<DetectionRecord> {
+pub fn predict(predictor: Baseline, frames: &[SceneFrame], k: usize, points: &[u32]) -> Vec<DetectionRecord> {
     let frame = &frames[k];
     let future: Vec<BTreeMap<&str, &ActorState>> = (1..=STEPS)
         .map(|s| frames.get(k + s).map(|f| f.actors.iter().map(|a| (a.id.as_str(), a)).collect()).unwrap_or_default())
@@ -62,7 +113,7 @@ pub fn predict(predictor: Predictor, frames: &[SceneFrame], k: usize, points: &[
                 .map_while(|s| {
                     let t = s as f64 * DT_S;
                     match predictor {
-                        Predictor::ConstVelocity => {
+                        Baseline::ConstVelocity => {
                             let (along, cross, kappa) = cv_law(t);
                             let (sigma_x, sigma_y, rho) = world_law(b.heading, along, cross);
                             Some(ForecastStep {
@@ -76,7 +127,7 @@ pub fn predict(predictor: Predictor, frames: &[SceneFrame], k: usize, points: &[
                                 kappa,
                             })
                         }
-                        Predictor::Oracle => future[s - 1].get(a.id.as_str()).map(|f| ForecastStep {
+                        Baseline::Oracle => future[s - 1].get(a.id.as_str()).map(|f| ForecastStep {
                             t: (t * 10.0).round() / 10.0,
                             mu_x: f.bbox.x,
                             mu_y: f.bbox.y,

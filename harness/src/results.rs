@@ -105,8 +105,8 @@ mod tests {
                     t,
                     ego: EgoPose { x: 0.5 * t, y: -5.0, heading: 0.0 },
                     actors: vec![
-                        ActorRecord { id: "a".into(), bbox: bx(8.0 * t, 0.0), visible: true, points: 30 },
-                        ActorRecord { id: "b".into(), bbox: bx(40.0 - 8.0 * t, 0.4), visible: true, points: if f % 5 == 0 { 0 } else { 12 } },
+                        ActorRecord { id: "a".into(), bbox: bx(8.0 * t, 0.0), visible: true, points: 30, in_range: true },
+                        ActorRecord { id: "b".into(), bbox: bx(40.0 - 8.0 * t, 0.4), visible: true, points: if f % 5 == 0 { 0 } else { 12 }, in_range: true },
                     ],
                     detections: vec![
                         DetectionRecord { score: 0.95, bbox: bx(8.0 * t + 0.1, 0.0), gt_id: Some("a".into()), forecast: forecast(8.0 * t + 0.1, 0.0, 7.5) },

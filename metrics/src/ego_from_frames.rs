@@ -93,6 +93,7 @@ mod tests {
             bbox: BoxRecord { x, y: 10.0, heading, length: 4.0, width: 2.0 },
             visible: true,
             points: 5,
+            in_range: true,
         }
     }
 

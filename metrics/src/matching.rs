@@ -111,7 +111,7 @@ pub(crate) mod tests {
     }
 
     pub(crate) fn actor(id: &str, bbox: BoxRecord, points: u32) -> ActorRecord {
-        ActorRecord { id: id.into(), bbox, visible: points > 0, points }
+        ActorRecord { id: id.into(), bbox, visible: points > 0, points, in_range: true }
     }
 
     pub(crate) fn det(score: f64, bbox: BoxRecord) -> DetectionRecord {

@@ -78,12 +78,25 @@ pub struct ActorRecord {
     pub visible: bool,
     /// LiDAR points on the actor in the current sweep; evaluated ground truth has `points >= 1`.
     pub points: u32,
+    /// Whether the actor is inside the run's evaluated region (the BEV grid the models see, around the ego);
+    /// absent in a file means inside. Actors outside are ignored like actors without points.
+    #[serde(default = "inside", skip_serializing_if = "is_inside")]
+    pub in_range: bool,
+}
+
+fn inside() -> bool {
+    true
+}
+
+fn is_inside(v: &bool) -> bool {
+    *v
 }
 
 impl ActorRecord {
-    /// Whether the actor is evaluated ground truth (at least one LiDAR point in the current sweep).
+    /// Whether the actor is evaluated ground truth (at least one LiDAR point in the current sweep, inside the
+    /// evaluated region).
     pub fn is_evaluated(&self) -> bool {
-        self.points >= 1
+        self.points >= 1 && self.in_range
     }
 }
 

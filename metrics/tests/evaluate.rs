@@ -67,8 +67,8 @@ fn run() -> Vec<FrameRecord> {
                 t,
                 ego: EgoPose { x: x - 15.0, y: 0.0, heading: 0.0 },
                 actors: vec![
-                    ActorRecord { id: "v".into(), bbox: car(x, 0.0), visible: true, points: 40 },
-                    ActorRecord { id: "p".into(), bbox: car(20.0, 6.0), visible: false, points: 0 },
+                    ActorRecord { id: "v".into(), bbox: car(x, 0.0), visible: true, points: 40, in_range: true },
+                    ActorRecord { id: "p".into(), bbox: car(20.0, 6.0), visible: false, points: 0, in_range: true },
                 ],
                 detections: vec![
                     DetectionRecord { score: 0.9, bbox: car(x, 0.0), gt_id: Some("v".into()), forecast },

@@ -133,7 +133,7 @@ impl Stream {
                 if (oh, ow) == (h, w) {
                     o
                 } else {
-                    interpolate(o, InterpolateOptions::new(InterpolateMode::Bilinear).with_output_size([h, w]))
+                    interpolate(o, InterpolateOptions::new(InterpolateMode::Bilinear).with_align_corners(false).with_output_size([h, w]))
                 }
             })
             .collect();

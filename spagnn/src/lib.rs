@@ -25,3 +25,4 @@ pub mod transform;
 pub use config::{InputConfig, SpagnnConfig, Variant};
 pub use detect::{BevBox, Detection};
 pub use model::{ActorTarget, DetectionForecast, ForecastStep, SampleInput, Spagnn, TrainSample};
+pub use burn::tensor::Device;

@@ -130,3 +130,113 @@ impl Trainer {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::InputConfig;
+    use crate::detect::BevBox;
+    use crate::model::{ActorTarget, SampleInput};
+
+    fn input() -> InputConfig {
+        InputConfig { lidar_channels: 4, map_channels: 2, nx: 40, ny: 24, x_min_m: -8.0, y_min_m: -4.8, voxel_m: 0.4 }
+    }
+
+    fn sample(future_x: f32) -> TrainSample {
+        let i = input();
+        let plane = i.nx * i.ny;
+        let mut lidar = vec![0.0; i.lidar_channels * plane];
+        // A blob of occupied cells where the actor is.
+        for iy in 10..14 {
+            for ix in 18..29 {
+                lidar[iy * i.nx + ix] = 1.0;
+            }
+        }
+        let bbox = BevBox { x: 1.0, y: 0.0, heading: 0.0, length: 4.5, width: 1.8 };
+        let future = (1..=30).map(|k| Some([1.0 + future_x * k as f32 * 0.1, 0.0, 0.0])).collect();
+        TrainSample { input: SampleInput { lidar, map: vec![0.0; i.map_channels * plane] }, actors: vec![ActorTarget { bbox, future }] }
+    }
+
+    fn tmp(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("spagnn-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn a_nan_loss_names_its_term_and_is_not_applied() {
+        let device = Device::flex();
+        let mut t = Trainer::new(SpagnnConfig::tiny(input()), &device);
+        let good = sample(5.0);
+        t.step(&[&good]).expect("a finite step");
+        let dir = tmp("nan");
+        t.save(&dir).unwrap();
+        let before = std::fs::read(dir.join(checkpoint::MODEL_FILE)).unwrap();
+        let bad = sample(f32::NAN);
+        let err = t.step(&[&bad]).unwrap_err();
+        match err {
+            TrainError::NonFinite { iteration, term, .. } => assert_eq!((iteration, term), (2, "nll")),
+            other => panic!("{other}"),
+        }
+        assert!(err_text(&t, &bad).contains("iteration 2: the nll loss is NaN"), "{}", err_text(&t, &bad));
+        assert_eq!(t.iteration, 1, "the failed update is not counted");
+        assert_eq!(std::fs::read(dir.join(checkpoint::MODEL_FILE)).unwrap(), before, "the last good checkpoint stays");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    fn err_text(t: &Trainer, s: &TrainSample) -> String {
+        let mut t2 = Trainer { config: t.config.clone(), model: t.model.clone(), optim: adam(&t.config), device: t.device.clone(), iteration: t.iteration, state: TrainState::default() };
+        t2.step(&[s]).err().map(|e| e.to_string()).unwrap_or_default()
+    }
+
+    #[test]
+    fn resume_continues_bit_for_bit() {
+        let device = Device::flex();
+        let s = sample(5.0);
+        let mut a = Trainer::new(SpagnnConfig::tiny(input()), &device);
+        a.step(&[&s]).unwrap();
+        let dir = tmp("resume");
+        a.save(&dir).unwrap();
+        let (pa, _) = a.step(&[&s]).unwrap();
+        let mut b = Trainer::resume(&dir, &device).unwrap();
+        assert_eq!(b.iteration, 1);
+        let (pb, _) = b.step(&[&s]).unwrap();
+        assert_eq!(pa, pb, "the resumed run makes the same step");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn bad_checkpoints_are_refused_in_words() {
+        let device = Device::flex();
+        let mut t = Trainer::new(SpagnnConfig::tiny(input()), &device);
+        let dir = tmp("bad");
+        t.save(&dir).unwrap();
+        assert!(checkpoint::load(&dir, &device, true).is_ok());
+        // Truncated weights.
+        let model = dir.join(checkpoint::MODEL_FILE);
+        let bytes = std::fs::read(&model).unwrap();
+        std::fs::write(&model, &bytes[..bytes.len() / 2]).unwrap();
+        let e = checkpoint::load(&dir, &device, false).err().expect("truncated").to_string();
+        assert!(e.contains("cut short"), "{e}");
+        // A config of another preset with these weights (and their sha recorded): shapes do not fit.
+        std::fs::write(&model, &bytes).unwrap();
+        let other = SpagnnConfig { variant: crate::Variant::Spagnn, ..SpagnnConfig::cpu(input()) };
+        std::fs::write(dir.join(checkpoint::CONFIG_FILE), serde_json::to_vec(&other).unwrap()).unwrap();
+        let e = checkpoint::load(&dir, &device, false).err().expect("other preset").to_string();
+        assert!(e.contains("do not fit config.json (preset cpu") && e.contains("shape"), "{e}");
+        // Garbage as weights, with a matching sha: not a weight file.
+        let garbage = b"not a burnpack file at all".to_vec();
+        std::fs::write(&model, &garbage).unwrap();
+        let mut state = checkpoint::load_state(&dir).unwrap();
+        state.model_sha256 = checkpoint::sha256_hex(&garbage);
+        std::fs::write(dir.join(checkpoint::STATE_FILE), serde_json::to_vec(&state).unwrap()).unwrap();
+        std::fs::write(dir.join(checkpoint::CONFIG_FILE), serde_json::to_vec(&SpagnnConfig::tiny(input())).unwrap()).unwrap();
+        let e = checkpoint::load(&dir, &device, false).err().expect("garbage").to_string();
+        assert!(e.contains("not a burnpack weight file"), "{e}");
+        // A config that is not JSON of a model.
+        std::fs::write(dir.join(checkpoint::CONFIG_FILE), b"{\"preset\": 3}").unwrap();
+        let e = checkpoint::load(&dir, &device, false).err().expect("bad config").to_string();
+        assert!(e.contains("not a model configuration"), "{e}");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

@@ -85,7 +85,30 @@ pub fn ensure_venv() -> Result<PythonEnv, TrafficError> {
     lock.lock().map_err(|e| TrafficError::io(&lock_path, e))?;
     // Another process may have finished the install while we waited for the lock.
     if !is_ready(&venv, &want) {
-        install(&venv, &env, &want)?;
+        install(&venv, &env, &want, REQUIREMENTS, "the pinned Python requirements (SUMO, libsumo, highway-env)")?;
+    }
+    Ok(env)
+}
+
+/// Benchmark-only: PyTorch (CPU use of the PyPI wheel), the peer of `harness bench model`. Installed on demand
+/// into its own venv (`.venv-bench-torch` beside the project venv), never into the project venv, never in CI.
+pub const TORCH_BENCH_REQUIREMENTS: &str = include_str!("../../python/requirements-bench-torch.txt");
+
+/// Makes sure the PyTorch benchmark venv exists with its pinned requirements (several GB on first use).
+pub fn ensure_torch_bench_venv() -> Result<PythonEnv, TrafficError> {
+    let venv = venv_dir().with_file_name(".venv-bench-torch");
+    let env = locate(&venv);
+    let want: String = Sha256::digest(TORCH_BENCH_REQUIREMENTS.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    if is_ready(&venv, &want) {
+        return Ok(env);
+    }
+    let parent = venv.parent().unwrap_or(Path::new("."));
+    fs::create_dir_all(parent).map_err(|e| TrafficError::io(parent, e))?;
+    let lock_path = venv.with_extension("lock");
+    let lock = File::create(&lock_path).map_err(|e| TrafficError::io(&lock_path, e))?;
+    lock.lock().map_err(|e| TrafficError::io(&lock_path, e))?;
+    if !is_ready(&venv, &want) {
+        install(&venv, &env, &want, TORCH_BENCH_REQUIREMENTS, "the benchmark-only PyTorch (about 3 GB to download, 5.4 GB on disk)")?;
     }
     Ok(env)
 }
@@ -108,14 +131,14 @@ fn is_ready(venv: &Path, want: &str) -> bool {
     fs::read_to_string(venv.join(STAMP)).map(|s| s.trim() == want).unwrap_or(false)
 }
 
-fn install(venv: &Path, env: &PythonEnv, want: &str) -> Result<(), TrafficError> {
+fn install(venv: &Path, env: &PythonEnv, want: &str, requirements: &str, what: &str) -> Result<(), TrafficError> {
     let req_path = venv.with_extension("requirements.txt");
     if !env.python.exists() {
         eprintln!("interplay: creating the Python virtual environment {} (first use) with {BUILD_PYTHON}", venv.display());
         run_step(Command::new(BUILD_PYTHON).args(["-m", "venv", "--clear"]).arg(venv), "create the venv", &format!("{BUILD_PYTHON} -m venv {}", venv.display()))?;
     }
-    fs::write(&req_path, REQUIREMENTS).map_err(|e| TrafficError::io(&req_path, e))?;
-    eprintln!("interplay: installing the pinned Python requirements (SUMO, libsumo, highway-env) into {} ...", venv.display());
+    fs::write(&req_path, requirements).map_err(|e| TrafficError::io(&req_path, e))?;
+    eprintln!("interplay: installing {what} into {} ...", venv.display());
     let manual = format!("{} -m pip install -r {}", env.python.display(), req_path.display());
     run_step(
         Command::new(&env.python).args(["-m", "pip", "install", "--disable-pip-version-check", "-r"]).arg(&req_path),

@@ -1,0 +1,337 @@
+//! `harness train`: trains the model on a training set made by `harness generate`, checkpointing as it goes.
+//!
+//! The order of samples is a permutation per epoch drawn from `(seed, epoch)` and every random choice of an
+//! iteration from `(seed, iteration)`, so `--resume` continues exactly where an interrupted run stopped. A
+//! checkpoint (config.json, model.bpk, optimizer.bpk, state.json, loss_curve.png) is written every
+//! `--checkpoint-every` iterations, on Ctrl-C and at the end; validation (the metrics crate's report on the
+//! set's `val` split, world frame) every `--val-every` iterations and at the end, into `metrics.json`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use metrics::{EvalConfig, FrameRecord, evaluate};
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use spagnn::checkpoint::{LossPoint, sha256_hex};
+use spagnn::train::{TrainError, Trainer};
+use spagnn::{Spagnn, SpagnnConfig, Variant};
+
+use crate::model_io::{TrainSet, frame_record};
+use crate::plot::{Chart, PALETTE, Series, render_chart};
+
+/// `harness train` arguments.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// The training set (made by `harness generate`).
+    #[arg(long)]
+    data: PathBuf,
+    /// Model preset: paper, cpu or tiny.
+    #[arg(long, default_value = "cpu")]
+    preset: String,
+    /// Second-stage variant: mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn.
+    #[arg(long, default_value = "spagnn")]
+    variant: String,
+    /// Checkpoint folder (created).
+    #[arg(long)]
+    out: PathBuf,
+    /// Total iterations (a resumed run goes on to this count).
+    #[arg(long, default_value_t = 6000)]
+    iterations: u64,
+    /// Continue the checkpoint in --out.
+    #[arg(long)]
+    resume: bool,
+    /// Validate every N iterations (0: only at the end).
+    #[arg(long, default_value_t = 500)]
+    val_every: u64,
+    /// Validation frames (from the val split, in order; 0: no validation).
+    #[arg(long, default_value_t = 120)]
+    val_frames: usize,
+    /// Checkpoint every N iterations.
+    #[arg(long, default_value_t = 200)]
+    checkpoint_every: u64,
+    /// Seed (initialization, data order, scheduled sampling).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Samples per iteration (default: the preset's).
+    #[arg(long)]
+    batch_size: Option<usize>,
+    /// Adam learning rate per sample (lr = this x batch size; default: the preset's).
+    #[arg(long)]
+    base_lr: Option<f64>,
+    /// Iterations at which scheduled sampling drops to 0.7 and 0.3 ground-truth boxes, as "A,B".
+    #[arg(long)]
+    schedule: Option<String>,
+    /// Fraction of the training samples without any labelled actor that are kept (they teach only negatives;
+    /// the others are skipped to spend the iterations where the actors are).
+    #[arg(long, default_value_t = 0.2)]
+    empty_fraction: f64,
+    /// Validate on these sample ids (a file, one per line) instead of the val split.
+    #[arg(long)]
+    val_ids: Option<PathBuf>,
+    /// Train only on these sample ids (a file, one per line), e.g. for overfitting tests.
+    #[arg(long)]
+    only: Option<PathBuf>,
+}
+
+fn file_sha256(path: &Path) -> Result<String> {
+    Ok(sha256_hex(&std::fs::read(path).with_context(|| format!("reading {}", path.display()))?))
+}
+
+/// Sample indices of iteration `it`: a permutation of all samples per epoch, drawn from `(seed, epoch)`.
+fn batch_indices(n: usize, batch: usize, seed: u64, it: u64) -> Vec<usize> {
+    let mut out = Vec::with_capacity(batch);
+    let mut cache: Option<(u64, Vec<usize>)> = None;
+    for k in 0..batch as u64 {
+        let pos = it * batch as u64 + k;
+        let (epoch, within) = (pos / n as u64, (pos % n as u64) as usize);
+        if cache.as_ref().is_none_or(|(e, _)| *e != epoch) {
+            let mut perm: Vec<usize> = (0..n).collect();
+            perm.shuffle(&mut ChaCha8Rng::seed_from_u64(seed.wrapping_mul(31).wrapping_add(epoch)));
+            cache = Some((epoch, perm));
+        }
+        out.push(cache.as_ref().map(|(_, p)| p[within]).unwrap_or(0));
+    }
+    out
+}
+
+/// Validation frames: windows of 60 consecutive frames (so that 3 s futures are scored) spread evenly over the
+/// val split, `want` frames in all.
+fn validation_ids(all: &[String], want: usize) -> Vec<String> {
+    const WINDOW: usize = 60;
+    if want == 0 || all.is_empty() {
+        return Vec::new();
+    }
+    if all.len() <= want {
+        return all.to_vec();
+    }
+    let windows = want.div_ceil(WINDOW);
+    let stride = all.len() / windows;
+    (0..windows).flat_map(|w| all[w * stride..].iter().take(WINDOW.min(want - w * WINDOW)).cloned()).collect()
+}
+
+/// Runs the model over `ids` and evaluates with the metrics crate (frames of different sequences are put
+/// 1000 s apart so that no future crosses a sequence).
+pub fn validate(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[String], device: &spagnn::Device) -> Result<(metrics::MetricsReport, Vec<FrameRecord>)> {
+    let mut frames = Vec::with_capacity(ids.len());
+    let mut seq_index: Vec<String> = Vec::new();
+    for id in ids {
+        let s = set.load(id)?;
+        let dets = model.infer(cfg, &s.sample.input, device);
+        let mut rec = frame_record(&s, &dets);
+        let k = seq_index.iter().position(|q| *q == s.sequence).unwrap_or_else(|| {
+            seq_index.push(s.sequence.clone());
+            seq_index.len() - 1
+        });
+        rec.frame += k as u64 * 100_000;
+        rec.t = (rec.frame as f64) / 10.0;
+        frames.push(rec);
+    }
+    frames.sort_by_key(|f| f.frame);
+    let report = evaluate(&frames, &EvalConfig::default()).context("evaluating the validation frames")?;
+    Ok((report, frames))
+}
+
+fn loss_curve(history: &[LossPoint], path: &Path) -> Result<()> {
+    let smooth = |f: &dyn Fn(&LossPoint) -> f32| -> Vec<(f64, f64)> {
+        let w = (history.len() / 100).max(1);
+        history
+            .chunks(w)
+            .map(|c| (c.last().map(|p| p.iteration).unwrap_or(0) as f64, c.iter().map(|p| f64::from(f(p))).sum::<f64>() / c.len() as f64))
+            .collect()
+    };
+    let chart = Chart {
+        title: "training loss (mean per window)".into(),
+        x_label: "iteration".into(),
+        y_label: "loss".into(),
+        x_range: None,
+        y_range: None,
+        series: vec![
+            Series { label: "total".into(), points: smooth(&|p| p.total), rgb: PALETTE[5] },
+            Series { label: "cls (BCE, mined)".into(), points: smooth(&|p| p.cls), rgb: PALETTE[0] },
+            Series { label: "box (smooth L1)".into(), points: smooth(&|p| p.reg), rgb: PALETTE[1] },
+            Series { label: "trajectory NLL".into(), points: smooth(&|p| p.nll), rgb: PALETTE[2] },
+        ],
+    };
+    let png = render_chart(&chart).map_err(anyhow::Error::msg)?;
+    spagnn::checkpoint::write_atomic(path, &png)?;
+    Ok(())
+}
+
+/// `harness train`.
+pub fn train(a: &TrainArgs) -> Result<()> {
+    let set = TrainSet::open(&a.data)?;
+    let mut train_ids = set.ids("train")?;
+    if let Some(only) = &a.only {
+        let text = std::fs::read_to_string(only).with_context(|| format!("--only {}", only.display()))?;
+        train_ids = text.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect();
+    }
+    if a.only.is_none() && a.empty_fraction < 1.0 {
+        let keep_every = if a.empty_fraction <= 0.0 { usize::MAX } else { (1.0 / a.empty_fraction).round().max(1.0) as usize };
+        let mut empty_seen = 0usize;
+        train_ids.retain(|id| {
+            let labelled = std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(true);
+            if labelled {
+                return true;
+            }
+            empty_seen += 1;
+            (empty_seen - 1) % keep_every == 0
+        });
+    }
+    if train_ids.is_empty() {
+        bail!("{}: the train split is empty", a.data.display());
+    }
+    let val_ids = match &a.val_ids {
+        Some(f) => std::fs::read_to_string(f).with_context(|| format!("--val-ids {}", f.display()))?.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect(),
+        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames),
+    };
+    let manifest_sha = file_sha256(&a.data.join("manifest.json"))?;
+    let device = spagnn::Device::flex();
+    let command = std::iter::once("harness".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let has_checkpoint = a.out.join(spagnn::checkpoint::STATE_FILE).is_file();
+    let mut trainer = if a.resume && has_checkpoint {
+        let t = Trainer::resume(&a.out, &device)?;
+        if t.config.preset != a.preset || t.config.variant.name() != a.variant {
+            bail!("--resume: {} holds preset {} variant {}, not {} {}", a.out.display(), t.config.preset, t.config.variant.name(), a.preset, a.variant);
+        }
+        t.config.check_input(&set.input).with_context(|| format!("--resume: {} was trained on another grid than {}", a.out.display(), a.data.display()))?;
+        if t.state.data_manifest_sha256 != manifest_sha {
+            eprintln!("warning: {} was trained on a training set whose manifest differs from {}", a.out.display(), a.data.display());
+        }
+        eprintln!("train: resuming {} at iteration {}", a.out.display(), t.iteration);
+        t
+    } else {
+        if has_checkpoint {
+            bail!("{} already holds a checkpoint: pass --resume to continue it, or choose another --out", a.out.display());
+        }
+        let variant = Variant::parse(&a.variant).with_context(|| format!("--variant {}: unknown (mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn)", a.variant))?;
+        let mut cfg = SpagnnConfig::preset(&a.preset, set.input.clone())?;
+        cfg.variant = variant;
+        cfg.train.seed = a.seed;
+        if let Some(b) = a.batch_size {
+            cfg.train.batch_size = b;
+        }
+        if let Some(lr) = a.base_lr {
+            cfg.train.base_lr = lr;
+        }
+        if let Some(s) = &a.schedule {
+            let v: Vec<u64> = s.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>().with_context(|| format!("--schedule {s}: expected A,B"))?;
+            let [x, y] = v[..] else { bail!("--schedule {s}: expected two iterations A,B") };
+            cfg.train.schedule_iters = [x, y];
+        }
+        cfg.validate()?;
+        let mut t = Trainer::new(cfg, &device);
+        t.state.command = command.clone();
+        t.state.data_manifest_sha256 = manifest_sha.clone();
+        t
+    };
+    let cfg = trainer.config.clone();
+    eprintln!(
+        "train: preset {} variant {}, {} train samples, {} validation frames, batch {}, lr {:.3e}, iterations {} -> {}, out {}",
+        cfg.preset,
+        cfg.variant.name(),
+        train_ids.len(),
+        val_ids.len(),
+        cfg.train.batch_size,
+        cfg.learning_rate(),
+        trainer.iteration,
+        a.iterations,
+        a.out.display()
+    );
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let bar = ProgressBar::new(a.iterations).with_style(
+        ProgressStyle::with_template("train [{bar:30}] {pos}/{len} {per_sec} eta {eta} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_position(trainer.iteration);
+    let started = Instant::now();
+    let start_it = trainer.iteration;
+    let mut window: Vec<LossPoint> = Vec::new();
+    let grid_json = serde_json::to_vec_pretty(&set.grid)?;
+    let save = |trainer: &mut Trainer| -> Result<()> {
+        trainer.save(&a.out)?;
+        spagnn::checkpoint::write_atomic(&a.out.join(crate::model_predictor::GRID_FILE), &grid_json)?;
+        loss_curve(&trainer.state.history, &a.out.join("loss_curve.png"))
+    };
+    let run_validation = |trainer: &mut Trainer, bar: &ProgressBar| -> Result<()> {
+        if val_ids.is_empty() {
+            return Ok(());
+        }
+        let model = trainer.inference_model();
+        let (report, _) = validate(&model, &cfg, &set, &val_ids, &device.clone())?;
+        let json = serde_json::to_value(&report)?;
+        bar.suspend(|| {
+            eprintln!(
+                "validation at {}: AP 0.5 {:.3} / 0.7 {:.3}, L2 0/1/3 s {:.0}/{:.0}/{:.0} cm, collisions 0-3 s {:.1} per mille",
+                trainer.iteration,
+                report.detection.ap.iou_0_5,
+                report.detection.ap.iou_0_7,
+                report.forecast.l2_cm.at_0s,
+                report.forecast.l2_cm.at_1s,
+                report.forecast.l2_cm.at_3s,
+                report.collision_permille.within_3s
+            )
+        });
+        trainer.state.validation.push(serde_json::json!({"iteration": trainer.iteration, "report": json}));
+        spagnn::checkpoint::write_atomic(&a.out.join("metrics.json"), &crate::results::to_json(&serde_json::json!({"iteration": trainer.iteration, "validation_frames": val_ids.len(), "report": json}))?)?;
+        Ok(())
+    };
+    while trainer.iteration < a.iterations {
+        if stop.load(Ordering::SeqCst) {
+            bar.suspend(|| eprintln!("train: interrupted at iteration {}; saving", trainer.iteration));
+            save(&mut trainer)?;
+            bail!("interrupted at iteration {}; the checkpoint is saved, continue with --resume", trainer.iteration);
+        }
+        let idx = batch_indices(train_ids.len(), cfg.train.batch_size, cfg.train.seed, trainer.iteration);
+        let loaded: Vec<_> = idx.iter().map(|&i| set.load(&train_ids[i])).collect::<Result<_>>()?;
+        let samples: Vec<&spagnn::TrainSample> = loaded.iter().map(|l| &l.sample).collect();
+        let (point, _) = match trainer.step(&samples) {
+            Ok(p) => p,
+            Err(e @ TrainError::NonFinite { .. }) => {
+                bar.abandon();
+                bail!("{e}");
+            }
+            Err(e) => return Err(e.into()),
+        };
+        window.push(point);
+        if window.len() >= 10 || trainer.iteration == a.iterations {
+            let m = |f: fn(&LossPoint) -> f32| window.iter().map(f).sum::<f32>() / window.len() as f32;
+            let msg = format!("loss {:.3} (cls {:.3} box {:.3} nll {:.2}) p_gt {:.1}", m(|p| p.total), m(|p| p.cls), m(|p| p.reg), m(|p| p.nll), cfg.gt_box_probability(trainer.iteration));
+            if !std::io::IsTerminal::is_terminal(&std::io::stderr()) && trainer.iteration % 50 < 10 {
+                // No progress bar in a log file: a line every 50 iterations instead.
+                eprintln!("train: iteration {}/{} {:.2} s/it {msg}", trainer.iteration, a.iterations, started.elapsed().as_secs_f64() / (trainer.iteration - start_it).max(1) as f64);
+            }
+            bar.set_message(msg);
+            window.clear();
+        }
+        bar.set_position(trainer.iteration);
+        if trainer.iteration % a.checkpoint_every.max(1) == 0 {
+            save(&mut trainer)?;
+        }
+        if a.val_every > 0 && trainer.iteration % a.val_every == 0 && trainer.iteration < a.iterations {
+            run_validation(&mut trainer, &bar)?;
+        }
+    }
+    bar.finish_and_clear();
+    run_validation(&mut trainer, &bar)?;
+    save(&mut trainer)?;
+    let secs = started.elapsed().as_secs_f64();
+    let done = trainer.iteration - start_it;
+    eprintln!(
+        "train: {} iterations in {:.0} s ({:.2} s per iteration); checkpoint {} (config.json, model.bpk, optimizer.bpk, state.json, loss_curve.png{})",
+        done,
+        secs,
+        secs / done.max(1) as f64,
+        a.out.display(),
+        if val_ids.is_empty() { "" } else { ", metrics.json" }
+    );
+    Ok(())
+}

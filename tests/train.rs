@@ -1,0 +1,66 @@
+//! `harness train` end to end: a real SUMO training set, the cpu model overfitting two frames (total loss down
+//! at least 10x, its detections then matching the ground truth), a checkpoint that `--resume` continues, and
+//! refusals of bad checkpoints.
+
+use std::fs;
+
+use crate::util::{harness, ok, scratch};
+
+fn history(dir: &std::path::Path) -> Vec<serde_json::Value> {
+    let state: serde_json::Value = serde_json::from_slice(&fs::read(dir.join("state.json")).expect("state.json")).expect("state JSON");
+    state["history"].as_array().expect("history").clone()
+}
+
+fn mean(h: &[serde_json::Value], key: &str) -> f64 {
+    h.iter().map(|p| p[key].as_f64().expect("number")).sum::<f64>() / h.len() as f64
+}
+
+#[test]
+fn the_model_overfits_two_recorded_frames() {
+    let dir = scratch("train_overfit");
+    let set = dir.join("set");
+    // dense_grid's ego meets traffic after about 10 s: frames 106-115 have labelled actors.
+    ok(harness(&["generate", "--scenario", "dense_grid", "--seeds", "11", "--frames", "116", "--out", set.to_str().expect("utf-8")]), "generate");
+    let mut labelled: Vec<String> = (100..116)
+        .map(|f| format!("dense_grid_s0011_{f:06}"))
+        .filter(|id| fs::metadata(set.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false))
+        .collect();
+    assert!(labelled.len() >= 2, "frames 100-115 of dense_grid seed 11 have labelled actors");
+    labelled.truncate(2);
+    let only = dir.join("only.txt");
+    fs::write(&only, labelled.join("\n")).expect("write ids");
+    let model = dir.join("model");
+    let run = |iterations: &str, extra: &[&str]| {
+        let mut args = vec!["train", "--data", set.to_str().expect("utf-8"), "--preset", "cpu", "--batch-size", "1", "--out", model.to_str().expect("utf-8")];
+        args.extend(["--iterations", iterations, "--only", only.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8")]);
+        args.extend(["--schedule", "100000,200000", "--val-every", "0", "--checkpoint-every", "50"]);
+        args.extend(extra);
+        harness(&args)
+    };
+    ok(run("100", &[]), "train 100 iterations");
+    // Refused without --resume, continued with it.
+    let again = run("150", &[]);
+    assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--resume"), "{}", String::from_utf8_lossy(&again.stderr));
+    ok(run("150", &["--resume"]), "train --resume to 150");
+    let h = history(&model);
+    assert_eq!(h.len(), 150, "the resumed run kept the history");
+    let (first, last) = (&h[..1], &h[h.len() - 10..]);
+    let (t0, t1) = (mean(first, "total"), mean(last, "total"));
+    assert!(t1 <= t0 / 10.0, "total loss {t0} -> {t1}: not down 10x");
+    assert!(mean(last, "reg") <= mean(first, "reg") / 10.0, "box loss {} -> {}", mean(first, "reg"), mean(last, "reg"));
+    // Its detections on those frames match the ground truth.
+    let metrics: serde_json::Value = serde_json::from_slice(&fs::read(model.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");
+    let ap = metrics["report"]["detection"]["ap"]["0.5"].as_f64().expect("AP");
+    assert!(ap >= 0.9, "AP at IoU 0.5 on the two training frames: {ap}\n{metrics}");
+    for f in ["config.json", "model.bpk", "optimizer.bpk", "state.json", "loss_curve.png", "grid.json"] {
+        assert!(model.join(f).is_file(), "{f} missing");
+    }
+    // A truncated checkpoint is refused in words by the loop.
+    let weights = model.join("model.bpk");
+    let bytes = fs::read(&weights).expect("weights");
+    fs::write(&weights, &bytes[..bytes.len() / 3]).expect("truncate");
+    let out = harness(&["scenario", "4way_stop", "--frames", "5", "--checkpoint", model.to_str().expect("utf-8"), "--results", dir.join("results").to_str().expect("utf-8")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("cut short") && !err.contains("panicked"), "{err}");
+    assert!(!dir.join("results").join("4way_stop").exists() || fs::read_dir(dir.join("results").join("4way_stop")).map(|d| d.count()).unwrap_or(0) == 0, "nothing written");
+}
