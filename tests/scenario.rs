@@ -33,7 +33,7 @@ fn baselines_close_the_loop_and_eval_reproduces_their_metrics() {
     }
     assert!(fs::read(cv.join("scenario.gif")).unwrap_or_default().starts_with(b"GIF89a"), "scenario.gif");
     // Perfect perception of what the LiDAR sees: every evaluated actor is found exactly.
-    assert!(m_cv["detection"]["num_gt"].as_u64().expect("num_gt") > 50, "{m_cv}");
+    assert!(m_cv["detection"]["num_gt"].as_u64().expect("num_gt") > 30, "{m_cv}");
     assert_eq!(m_cv["detection"]["ap"]["0.7"], 1.0, "{m_cv}");
     // The oracle forecasts the truth; constant velocity does not (vehicles brake for the stop line).
     assert_eq!(m_or["forecast"]["l2_cm"]["3s"], 0.0, "{m_or}");
@@ -50,4 +50,34 @@ fn baselines_close_the_loop_and_eval_reproduces_their_metrics() {
     let out = harness(&["scenario", "4way_stop", "--seed", "2", "--frames", "5", "--results", dir.to_str().expect("utf-8"), "--run-id", "cv"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("exists already"));
+}
+
+/// The README's main job as it runs from a fresh clone: the default predictor is SpAGNN from the committed
+/// checkpoint; two runs give the same bytes, and `harness eval` reproduces its metrics.
+#[test]
+fn the_default_predictor_is_the_committed_model_and_is_deterministic() {
+    let dir = scratch("scenario_spagnn");
+    let results = dir.to_str().expect("utf-8");
+    let go = |id: &str| ok(harness(&["scenario", "unprotected_left", "--seed", "1", "--frames", "40", "--results", results, "--run-id", id, "--pictures", "20"]), "scenario (default predictor)");
+    let out = go("a");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("stage times per frame") && stdout.contains("model"), "{stdout}");
+    go("b");
+    let (a, b) = (dir.join("unprotected_left/a"), dir.join("unprotected_left/b"));
+    let run_json: serde_json::Value = serde_json::from_slice(&fs::read(a.join("run.json")).expect("run.json")).expect("JSON");
+    assert_eq!(run_json["predictor"], "spagnn");
+    assert_eq!(run_json["checkpoint"]["variant"], "spagnn");
+    assert_eq!(run_json["checkpoint"]["sha256"].as_str().map(str::len), Some(64));
+    for f in ["frames.jsonl", "metrics.json"] {
+        assert!(fs::read(a.join(f)).expect("a") == fs::read(b.join(f)).expect("b"), "{f} differs between identical runs");
+    }
+    let frames = fs::read_to_string(a.join("frames.jsonl")).expect("frames");
+    assert_eq!(frames.lines().count(), 40);
+    let again = dir.join("again.json");
+    ok(harness(&["eval", "--frames", a.join("frames.jsonl").to_str().expect("utf-8"), "--out", again.to_str().expect("utf-8"), "--no-plots"]), "eval");
+    assert_eq!(fs::read(a.join("metrics.json")).expect("run"), fs::read(&again).expect("eval"));
+    // A learned predictor without its checkpoint is refused before anything runs.
+    let out = harness(&["scenario", "unprotected_left", "--frames", "5", "--predictor", "gnn", "--checkpoint", dir.join("none").to_str().expect("utf-8"), "--results", results]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("no usable checkpoint") && err.contains("harness train"), "{err}");
 }

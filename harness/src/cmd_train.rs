@@ -100,9 +100,10 @@ fn batch_indices(n: usize, batch: usize, seed: u64, it: u64) -> Vec<usize> {
     out
 }
 
-/// Validation frames: windows of 60 consecutive frames (so that 3 s futures are scored) spread evenly over the
-/// val split, `want` frames in all.
-fn validation_ids(all: &[String], want: usize) -> Vec<String> {
+/// Validation frames: windows of 60 consecutive frames (so that 3 s futures are scored), `want` frames in all,
+/// starting at labelled frames (`labelled(id)`) spread evenly over the val split, so that validation looks
+/// where the actors are (a scenario's first seconds often have none near the ego).
+fn validation_ids(all: &[String], want: usize, labelled: impl Fn(&str) -> bool) -> Vec<String> {
     const WINDOW: usize = 60;
     if want == 0 || all.is_empty() {
         return Vec::new();
@@ -110,9 +111,19 @@ fn validation_ids(all: &[String], want: usize) -> Vec<String> {
     if all.len() <= want {
         return all.to_vec();
     }
+    let starts: Vec<usize> = (0..all.len().saturating_sub(WINDOW)).filter(|&i| labelled(&all[i])).collect();
+    let starts = if starts.is_empty() { vec![0] } else { starts };
     let windows = want.div_ceil(WINDOW);
-    let stride = all.len() / windows;
-    (0..windows).flat_map(|w| all[w * stride..].iter().take(WINDOW.min(want - w * WINDOW)).cloned()).collect()
+    let mut out: Vec<String> = Vec::with_capacity(want);
+    for w in 0..windows {
+        let start = starts[w * starts.len() / windows];
+        for id in all[start..].iter().take(WINDOW.min(want - out.len())) {
+            if !out.contains(id) {
+                out.push(id.clone());
+            }
+        }
+    }
+    out
 }
 
 /// Runs the model over `ids` and evaluates with the metrics crate (frames of different sequences are put
@@ -188,7 +199,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     }
     let val_ids = match &a.val_ids {
         Some(f) => std::fs::read_to_string(f).with_context(|| format!("--val-ids {}", f.display()))?.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect(),
-        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames),
+        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false)),
     };
     let manifest_sha = file_sha256(&a.data.join("manifest.json"))?;
     let device = spagnn::Device::flex();

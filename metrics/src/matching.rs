@@ -128,6 +128,21 @@ pub(crate) mod tests {
         }
     }
 
+    /// An actor outside the evaluated region is ignored like one without points: not ground truth, and a
+    /// detection on it is neither true nor false positive; `in_range` is absent from old files (= inside).
+    #[test]
+    fn out_of_range_actors_are_ignored() {
+        let mut far = actor("far", car(30.0, 0.0), 50);
+        far.in_range = false;
+        let f = frame(0, vec![actor("a", car(0.0, 0.0), 5), far], vec![det(0.9, car(30.0, 0.0)), det(0.8, car(0.0, 0.0))]);
+        assert_eq!(match_frame(&f, 0.5), vec![MatchOutcome::Ignored { actor: 1 }, MatchOutcome::TruePositive { actor: 0 }]);
+        assert_eq!(match_frames(&[f], 0.5).num_gt, 1);
+        let old: ActorRecord = serde_json::from_str(r#"{"id": "v", "box": {"x": 0, "y": 0, "heading": 0, "length": 4, "width": 2}, "visible": true, "points": 3}"#).unwrap();
+        assert!(old.in_range && old.is_evaluated());
+        let written = serde_json::to_string(&actor("a", car(0.0, 0.0), 5)).unwrap();
+        assert!(!written.contains("in_range"), "inside is the default and is not written: {written}");
+    }
+
     #[test]
     fn greedy_in_score_order_takes_the_best_unmatched_box() {
         use MatchOutcome::*;
