@@ -10,4 +10,5 @@ mod generate;
 mod scenario;
 mod scenarios;
 mod sumo_fcd;
+mod sweep;
 mod train;

@@ -214,7 +214,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         if t.state.data_manifest_sha256 != manifest_sha {
             eprintln!("warning: {} was trained on a training set whose manifest differs from {}", a.out.display(), a.data.display());
         }
-        eprintln!("train: resuming {} at iteration {}", a.out.display(), t.iteration);
+        eprintln!("train: resuming {} at iteration {}{}", a.out.display(), t.iteration, if t.fresh_optimizer { " with a fresh Adam state (the checkpoint holds weights only)" } else { "" });
         t
     } else {
         if has_checkpoint {

@@ -8,6 +8,7 @@ mod cmd_generate;
 mod cmd_record;
 mod cmd_render;
 mod cmd_scenario;
+mod cmd_sweep;
 mod cmd_train;
 mod font;
 mod geometry;
@@ -48,6 +49,10 @@ enum Command {
     /// One sequence of `generate` (run by it in a child process).
     #[command(hide = true)]
     GenerateSequence(cmd_generate::SequenceArgs),
+    /// Scenario x seed x predictor x LiDAR runs, each in its own process, with a summary and regression check.
+    Sweep(cmd_sweep::SweepArgs),
+    /// Join the summaries of sweep shards.
+    Merge(cmd_sweep::MergeArgs),
     /// Train the model on a training set, checkpointing as it goes (resumable).
     Train(cmd_train::TrainArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
@@ -68,6 +73,8 @@ fn main() -> ExitCode {
         Command::Render(a) => cmd_render::render(&a),
         Command::Inspect(a) => cmd_record::inspect(&a),
         Command::Train(a) => cmd_train::train(&a),
+        Command::Sweep(a) => cmd_sweep::sweep(&a),
+        Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),
         Command::Generate(a) => cmd_generate::generate(&a),
         Command::GenerateSequence(a) => cmd_generate::generate_sequence(&a),

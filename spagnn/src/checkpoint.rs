@@ -156,7 +156,8 @@ pub struct Loaded {
     pub model_sha256: String,
 }
 
-/// Loads `dir` onto `device`; with `optimizer`, also the optimizer state (required then).
+/// Loads `dir` onto `device`; with `optimizer`, also the optimizer state when the folder has one (a shipped
+/// checkpoint keeps only the weights: `optimizer` is then `None`).
 pub fn load(dir: &Path, device: &Device, optimizer: bool) -> Result<Loaded, CheckpointError> {
     if !dir.is_dir() {
         return Err(file_err(dir, "no such checkpoint folder"));
@@ -173,7 +174,7 @@ pub fn load(dir: &Path, device: &Device, optimizer: bool) -> Result<Loaded, Chec
     let model = Spagnn::new(&config, device).try_load_record(record).map_err(|e| {
         invalid(&model_path, format!("the weights do not fit config.json (preset {}, variant {}): {e}", config.preset, config.variant.name()))
     })?;
-    let optimizer = if optimizer {
+    let optimizer = if optimizer && dir.join(OPTIMIZER_FILE).is_file() {
         let path = dir.join(OPTIMIZER_FILE);
         let bytes = fs::read(&path).map_err(|e| file_err(&path, e))?;
         if sha256_hex(&bytes) != state.optimizer_sha256 {

@@ -52,6 +52,8 @@ pub struct Trainer {
     pub iteration: u64,
     /// Logged loss terms.
     pub state: TrainState,
+    /// Whether a resumed run started a fresh Adam state (the checkpoint had only weights).
+    pub fresh_optimizer: bool,
 }
 
 fn adam(cfg: &SpagnnConfig) -> ModuleOptimizer {
@@ -70,20 +72,24 @@ impl Trainer {
         device.seed(cfg.train.seed);
         let model = Spagnn::new(&cfg, &device);
         let optim = adam(&cfg);
-        Self { config: cfg, model, optim, device, iteration: 0, state: TrainState::default() }
+        Self { config: cfg, model, optim, device, iteration: 0, state: TrainState::default(), fresh_optimizer: true }
     }
 
-    /// Resumes from a training checkpoint (weights, optimizer state, iteration, history).
+    /// Resumes from a checkpoint (weights, optimizer state when present, iteration, history). A checkpoint
+    /// without `optimizer.bpk` (a shipped one) resumes with a fresh Adam state (`fresh_optimizer`).
     pub fn resume(dir: &std::path::Path, device: &Device) -> Result<Self, TrainError> {
         let device = device.clone().autodiff();
         let loaded = checkpoint::load(dir, &device, true)?;
         let optim = adam(&loaded.config);
-        let bytes = loaded.optimizer.unwrap_or_default();
-        let optim = optim.from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| CheckpointError::Invalid {
-            path: dir.join(checkpoint::OPTIMIZER_FILE),
-            message: format!("not an optimizer state of this model ({e})"),
-        })?;
-        Ok(Self { config: loaded.config, model: loaded.model, optim, device, iteration: loaded.state.iteration, state: loaded.state })
+        let fresh_optimizer = loaded.optimizer.is_none();
+        let optim = match loaded.optimizer {
+            Some(bytes) => optim.from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| CheckpointError::Invalid {
+                path: dir.join(checkpoint::OPTIMIZER_FILE),
+                message: format!("not an optimizer state of this model ({e})"),
+            })?,
+            None => optim,
+        };
+        Ok(Self { config: loaded.config, model: loaded.model, optim, device, iteration: loaded.state.iteration, state: loaded.state, fresh_optimizer })
     }
 
     /// The autodiff device.
@@ -185,7 +191,7 @@ mod tests {
     }
 
     fn err_text(t: &Trainer, s: &TrainSample) -> String {
-        let mut t2 = Trainer { config: t.config.clone(), model: t.model.clone(), optim: adam(&t.config), device: t.device.clone(), iteration: t.iteration, state: TrainState::default() };
+        let mut t2 = Trainer { config: t.config.clone(), model: t.model.clone(), optim: adam(&t.config), device: t.device.clone(), iteration: t.iteration, state: TrainState::default(), fresh_optimizer: true };
         t2.step(&[s]).err().map(|e| e.to_string()).unwrap_or_default()
     }
 

@@ -1,0 +1,506 @@
+//! `harness sweep`: scenario x seed x predictor x LiDAR profile, each run in its own `harness scenario` process
+//! (libsumo allows one simulation per process), `--jobs` at a time; a failing run is reported and the rest go
+//! on. The summary goes to `results/<suite>/summary.{json,csv,md}` (a shard writes `summary.shard-K-of-N.*`,
+//! which `harness merge` joins). `--baseline FILE --tolerance T` exits non-zero on a regression and says which
+//! metric of which run moved by how much.
+//!
+//! Sharding is by run index (`index % N == K`, K from 0), so the shards of a Kubernetes Indexed Job
+//! (`--shard $JOB_COMPLETION_INDEX/N`) or a Slurm array (`--shard $SLURM_ARRAY_TASK_ID/N`) split the suite
+//! without a scheduler of our own; see `deploy/`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+/// A suite: the product of its lists.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suite {
+    /// Name (the output folder).
+    pub name: String,
+    /// Scenario names or folders.
+    pub scenarios: Vec<String>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+    /// Predictors (`harness scenario --predictor` values).
+    pub predictors: Vec<String>,
+    /// LiDAR profiles.
+    #[serde(default = "default_lidar")]
+    pub lidar: Vec<String>,
+    /// Frames per run (default: each scenario's duration).
+    #[serde(default)]
+    pub frames: Option<u64>,
+}
+
+fn default_lidar() -> Vec<String> {
+    vec!["hdl64".into()]
+}
+
+/// The built-in suites.
+fn builtin(name: &str) -> Option<Suite> {
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    match name {
+        "ci" => Some(Suite {
+            name: "ci".into(),
+            scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge"]),
+            seeds: vec![1],
+            predictors: s(&["const-velocity", "oracle"]),
+            lidar: s(&["hdl64"]),
+            frames: Some(300),
+        }),
+        "benchmark" => Some(Suite {
+            name: "benchmark".into(),
+            scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid"]),
+            seeds: vec![1, 2, 3],
+            predictors: s(&["spagnn", "mlp", "mlp-rroi", "gnn", "gnn-global-boxes", "gnn-relative-boxes", "const-velocity", "oracle"]),
+            lidar: s(&["hdl64", "hdl32"]),
+            frames: None,
+        }),
+        _ => None,
+    }
+}
+
+/// One run of a suite.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct RunKey {
+    /// Scenario.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// Predictor.
+    pub predictor: String,
+    /// LiDAR profile.
+    pub lidar: String,
+}
+
+impl RunKey {
+    fn run_id(&self) -> String {
+        format!("{}_{}_s{}", self.predictor, self.lidar, self.seed)
+    }
+
+    fn label(&self) -> String {
+        format!("{} seed {} {} {}", self.scenario, self.seed, self.predictor, self.lidar)
+    }
+}
+
+/// A run's outcome in the summary.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RunRow {
+    /// Which run.
+    #[serde(flatten)]
+    pub key: RunKey,
+    /// `ok` or `failed`.
+    pub status: String,
+    /// Why it failed (the last lines of its stderr).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// Its metrics, flattened (`detection.ap.0.7`, `forecast.l2_cm.3s`, ...).
+    #[serde(default)]
+    pub metrics: BTreeMap<String, f64>,
+    /// Peak resident memory of its process, MiB (Linux; absent where unknown).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_rss_mib: Option<f64>,
+}
+
+/// `harness sweep` arguments.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// `ci`, `benchmark`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, frames).
+    #[arg(long)]
+    suite: String,
+    /// This shard only: `K/N` runs those with index % N == K (K from 0).
+    #[arg(long)]
+    shard: Option<String>,
+    /// Runs at a time.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Results root: runs in `<root>/<suite>/runs/`, the summary in `<root>/<suite>/`.
+    #[arg(long, default_value = "results")]
+    results: PathBuf,
+    /// Skip runs whose results are complete (their metrics.json exists).
+    #[arg(long)]
+    resume: bool,
+    /// A summary.json to compare with: a metric moving past --tolerance is a regression (exit 1).
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// Allowed change per metric: absolute, or relative with a trailing % (e.g. 0.02 or 5%).
+    #[arg(long, default_value = "1e-9")]
+    tolerance: String,
+}
+
+/// `harness merge` arguments.
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Shard summaries (`summary.shard-K-of-N.json`) to join.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Folder of the merged summary.{json,csv,md}.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn load_suite(name: &str) -> Result<Suite> {
+    if let Some(s) = builtin(name) {
+        return Ok(s);
+    }
+    let path = Path::new(name);
+    if !path.is_file() {
+        bail!("--suite {name}: not a built-in suite (ci, benchmark) and no such file");
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("--suite {name}"))?;
+    let suite: Suite = toml::from_str(&text).map_err(|e| anyhow::anyhow!("--suite {name}: {}", e.to_string().trim_end()))?;
+    if suite.scenarios.is_empty() || suite.seeds.is_empty() || suite.predictors.is_empty() || suite.lidar.is_empty() {
+        bail!("--suite {name}: scenarios, seeds, predictors and lidar must each list at least one value");
+    }
+    if suite.name.is_empty() || suite.name.contains(['/', '\\']) || suite.name.starts_with('.') {
+        bail!("--suite {name}: name '{}' must be a plain folder name", suite.name);
+    }
+    Ok(suite)
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (k, n) = s.split_once('/').with_context(|| format!("--shard {s}: expected K/N"))?;
+    let (k, n): (usize, usize) = (k.trim().parse().with_context(|| format!("--shard {s}: K"))?, n.trim().parse().with_context(|| format!("--shard {s}: N"))?);
+    if n == 0 || k >= n {
+        bail!("--shard {s}: need 0 <= K < N");
+    }
+    Ok((k, n))
+}
+
+/// Every run of a suite, in a fixed order.
+pub fn runs(suite: &Suite) -> Vec<RunKey> {
+    let mut out = Vec::new();
+    for scenario in &suite.scenarios {
+        for &seed in &suite.seeds {
+            for lidar in &suite.lidar {
+                for predictor in &suite.predictors {
+                    out.push(RunKey { scenario: scenario.clone(), seed, predictor: predictor.clone(), lidar: lidar.clone() });
+                }
+            }
+        }
+    }
+    out
+}
+
+fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, f64>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                flatten(&if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, x, out);
+            }
+        }
+        serde_json::Value::Number(n) => {
+            if let Some(x) = n.as_f64() {
+                out.insert(prefix.to_string(), x);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn peak_rss_mib(status_path: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(status_path).ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
+    let exe = match std::env::current_exe() {
+        Ok(e) => e,
+        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("locating the harness binary: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None },
+    };
+    let mut cmd = Command::new(exe);
+    cmd.args(["scenario", &key.scenario, "--seed", &key.seed.to_string(), "--predictor", &key.predictor, "--lidar", &key.lidar, "--pictures", "0"]);
+    cmd.arg("--results").arg(runs_root).args(["--run-id", &key.run_id()]);
+    if let Some(f) = suite.frames {
+        cmd.args(["--frames", &f.to_string()]);
+    }
+    let child = cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn();
+    let mut child = match child {
+        Ok(c) => c,
+        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("starting harness scenario: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None },
+    };
+    let status_path = PathBuf::from(format!("/proc/{}/status", child.id()));
+    let stderr = child.stderr.take();
+    let reader = std::thread::spawn(move || stderr.map(|e| std::io::read_to_string(e).unwrap_or_default()).unwrap_or_default());
+    // Sample the child's high-water mark while it runs (it is gone from /proc once reaped).
+    let mut rss = None;
+    let status = loop {
+        if let Some(r) = peak_rss_mib(&status_path) {
+            rss = Some(r);
+        }
+        match child.try_wait() {
+            Ok(Some(s)) => break Ok(s),
+            Ok(None) => std::thread::sleep(std::time::Duration::from_millis(200)),
+            Err(e) => break Err(e),
+        }
+    };
+    let err_text = reader.join().unwrap_or_default();
+    let tail = |t: &str| t.lines().rev().take(3).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join(" | ");
+    match status {
+        Ok(s) if s.success() => {
+            let path = runs_root.join(scenario_name(&key.scenario)).join(key.run_id()).join("metrics.json");
+            match std::fs::read(&path).map_err(anyhow::Error::from).and_then(|b| Ok(serde_json::from_slice::<serde_json::Value>(&b)?)) {
+                Ok(v) => {
+                    let mut metrics = BTreeMap::new();
+                    flatten("", &v, &mut metrics);
+                    RunRow { key: key.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: rss }
+                }
+                Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{}: {e}", path.display())), metrics: BTreeMap::new(), peak_rss_mib: rss },
+            }
+        }
+        Ok(s) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{s}: {}", tail(&err_text))), metrics: BTreeMap::new(), peak_rss_mib: rss },
+        Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("waiting: {e}")), metrics: BTreeMap::new(), peak_rss_mib: rss },
+    }
+}
+
+/// The folder name a scenario's runs go to (its name; a folder path's last component).
+fn scenario_name(s: &str) -> String {
+    match traffic::ScenarioSpec::resolve(s) {
+        Ok(spec) => spec.name,
+        Err(_) => Path::new(s).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_else(|| s.to_string()),
+    }
+}
+
+/// Metrics in the tables, in order.
+const TABLE: [(&str, &str); 12] = [
+    ("detection.ap.0.5", "AP.5"),
+    ("detection.ap.0.7", "AP.7"),
+    ("forecast.l2_cm.0s", "L2 0s cm"),
+    ("forecast.l2_cm.1s", "L2 1s cm"),
+    ("forecast.l2_cm.3s", "L2 3s cm"),
+    ("forecast.heading_deg.3s", "head 3s deg"),
+    ("forecast.nll.centroid_3s", "NLL 3s"),
+    ("collision_permille.0-1s", "coll 0-1s"),
+    ("collision_permille.0-3s", "coll 0-3s"),
+    ("ego.collisions", "ego coll"),
+    ("ego.progress_m", "ego prog m"),
+    ("forecast.num_matched", "matched"),
+];
+
+fn write_summary(dir: &Path, stem: &str, suite: &str, rows: &[RunRow]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let json = serde_json::to_vec_pretty(&serde_json::json!({"suite": suite, "runs": rows}))?;
+    spagnn::checkpoint::write_atomic(&dir.join(format!("{stem}.json")), &json)?;
+    let mut csv = String::from("scenario,seed,predictor,lidar,status,peak_rss_mib");
+    for (k, _) in TABLE {
+        csv.push(',');
+        csv.push_str(k);
+    }
+    csv.push('\n');
+    let mut md = format!("# {suite}\n\n| scenario | seed | predictor | lidar | status |");
+    for (_, h) in TABLE {
+        md.push_str(&format!(" {h} |"));
+    }
+    md.push_str("\n|---|---|---|---|---|");
+    md.push_str(&"---|".repeat(TABLE.len()));
+    md.push('\n');
+    for r in rows {
+        csv.push_str(&format!("{},{},{},{},{},{}", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.status, r.peak_rss_mib.map(|m| format!("{m:.0}")).unwrap_or_default()));
+        md.push_str(&format!("| {} | {} | {} | {} | {} |", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.status));
+        for (k, _) in TABLE {
+            let v = r.metrics.get(k).map(|v| format!("{v:.3}")).unwrap_or_default();
+            csv.push(',');
+            csv.push_str(&v);
+            md.push_str(&format!(" {v} |"));
+        }
+        csv.push('\n');
+        md.push('\n');
+    }
+    let failed: Vec<&RunRow> = rows.iter().filter(|r| r.status != "ok").collect();
+    if !failed.is_empty() {
+        md.push_str("\nFailed runs:\n\n");
+        for r in failed {
+            md.push_str(&format!("- {}: {}\n", r.key.label(), r.error.as_deref().unwrap_or("?")));
+        }
+    }
+    spagnn::checkpoint::write_atomic(&dir.join(format!("{stem}.csv")), csv.as_bytes())?;
+    spagnn::checkpoint::write_atomic(&dir.join(format!("{stem}.md")), md.as_bytes())?;
+    Ok(())
+}
+
+/// Compares rows with a baseline summary; returns the regressions in words.
+pub fn regressions(rows: &[RunRow], baseline: &[RunRow], tolerance: &str) -> Result<Vec<String>> {
+    let (relative, tol) = match tolerance.strip_suffix('%') {
+        Some(p) => (true, p.trim().parse::<f64>().with_context(|| format!("--tolerance {tolerance}"))? / 100.0),
+        None => (false, tolerance.trim().parse::<f64>().with_context(|| format!("--tolerance {tolerance}"))?),
+    };
+    if !(tol >= 0.0) {
+        bail!("--tolerance {tolerance}: must be >= 0");
+    }
+    let mut out = Vec::new();
+    for b in baseline {
+        let Some(r) = rows.iter().find(|r| r.key == b.key) else { continue };
+        if r.status != "ok" {
+            out.push(format!("{}: failed ({}), the baseline passed", r.key.label(), r.error.as_deref().unwrap_or("?")));
+            continue;
+        }
+        for (k, bv) in &b.metrics {
+            let Some(v) = r.metrics.get(k) else {
+                out.push(format!("{}: {k} missing (baseline {bv})", r.key.label()));
+                continue;
+            };
+            let allowed = if relative { tol * bv.abs() } else { tol };
+            if (v - bv).abs() > allowed {
+                out.push(format!("{}: {k} {bv} -> {v} ({:+.6}, allowed +-{allowed:.6})", r.key.label(), v - bv));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn read_rows(path: &Path) -> Result<Vec<RunRow>> {
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).with_context(|| format!("reading {}", path.display()))?).with_context(|| format!("{}: not JSON", path.display()))?;
+    serde_json::from_value(v.get("runs").cloned().unwrap_or_default()).with_context(|| format!("{}: no 'runs' list of sweep rows", path.display()))
+}
+
+/// `harness sweep`.
+pub fn sweep(a: &SweepArgs) -> Result<()> {
+    let suite = load_suite(&a.suite)?;
+    let tol_check = regressions(&[], &[], &a.tolerance);
+    tol_check?;
+    let baseline = a.baseline.as_deref().map(read_rows).transpose()?;
+    let all = runs(&suite);
+    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    let mine: Vec<RunKey> = all.iter().enumerate().filter(|(i, _)| shard.is_none_or(|(k, n)| i % n == k)).map(|(_, r)| r.clone()).collect();
+    let out_dir = a.results.join(&suite.name);
+    let runs_root = out_dir.join("runs");
+    std::fs::create_dir_all(&runs_root).with_context(|| format!("creating {}", runs_root.display()))?;
+    let done = |k: &RunKey| runs_root.join(scenario_name(&k.scenario)).join(k.run_id()).join("metrics.json").is_file();
+    let todo: Vec<RunKey> = mine.iter().filter(|k| !(a.resume && done(k))).cloned().collect();
+    eprintln!(
+        "sweep {}: {} runs{}, {} to do ({} complete already), {} at a time",
+        suite.name,
+        mine.len(),
+        shard.map(|(k, n)| format!(" (shard {k}/{n} of {})", all.len())).unwrap_or_default(),
+        todo.len(),
+        mine.len() - todo.len(),
+        a.jobs.max(1)
+    );
+    let bar = ProgressBar::new(mine.len() as u64).with_style(ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs eta {eta} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_position((mine.len() - todo.len()) as u64);
+    // Existing complete runs (with --resume) are read back, not rerun.
+    let mut rows: Vec<RunRow> = Vec::new();
+    for k in mine.iter().filter(|k| !todo.contains(k)) {
+        let path = runs_root.join(scenario_name(&k.scenario)).join(k.run_id()).join("metrics.json");
+        let mut metrics = BTreeMap::new();
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path)?).with_context(|| path.display().to_string())?;
+        flatten("", &v, &mut metrics);
+        rows.push(RunRow { key: k.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: None });
+    }
+    let queue = std::sync::Mutex::new(todo.into_iter());
+    let results = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..a.jobs.max(1) {
+            s.spawn(|| {
+                loop {
+                    let Some(k) = queue.lock().map(|mut q| q.next()).unwrap_or(None) else { break };
+                    bar.set_message(k.label());
+                    let row = run_one(&k, &suite, &runs_root);
+                    if row.status != "ok" {
+                        bar.suspend(|| eprintln!("run failed: {}: {}", k.label(), row.error.as_deref().unwrap_or("?")));
+                    }
+                    bar.inc(1);
+                    if let Ok(mut r) = results.lock() {
+                        r.push(row);
+                    }
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    rows.extend(results.into_inner().unwrap_or_default());
+    rows.sort_by(|x, y| x.key.cmp(&y.key));
+    let stem = shard.map(|(k, n)| format!("summary.shard-{k}-of-{n}")).unwrap_or_else(|| "summary".into());
+    write_summary(&out_dir, &stem, &suite.name, &rows)?;
+    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    println!("sweep {}: {} runs, {} ok, {failed} failed; summary in {}", suite.name, rows.len(), rows.len() - failed, out_dir.join(format!("{stem}.md")).display());
+    if let Some(b) = baseline {
+        let regs = regressions(&rows, &b, &a.tolerance)?;
+        if !regs.is_empty() {
+            for r in &regs {
+                println!("regression: {r}");
+            }
+            bail!("{} regression(s) against {}", regs.len(), a.baseline.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
+        }
+        println!("no regression against {} (tolerance {})", a.baseline.as_ref().map(|p| p.display().to_string()).unwrap_or_default(), a.tolerance);
+    }
+    if failed > 0 {
+        bail!("{failed} run(s) failed (listed in the summary)");
+    }
+    Ok(())
+}
+
+/// `harness merge`.
+pub fn merge(a: &MergeArgs) -> Result<()> {
+    let mut rows = Vec::new();
+    let mut suite = String::new();
+    for p in &a.inputs {
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).with_context(|| format!("reading {}", p.display()))?).with_context(|| format!("{}: not JSON", p.display()))?;
+        let name = v.get("suite").and_then(serde_json::Value::as_str).unwrap_or_default().to_string();
+        if !suite.is_empty() && name != suite {
+            bail!("{}: suite '{name}', the others are '{suite}'", p.display());
+        }
+        suite = name;
+        rows.extend(read_rows(p)?);
+    }
+    rows.sort_by(|x, y| x.key.cmp(&y.key));
+    let before = rows.len();
+    rows.dedup_by(|x, y| x.key == y.key);
+    if rows.len() != before {
+        eprintln!("merge: {} duplicate run(s) dropped (the same run in two shards)", before - rows.len());
+    }
+    write_summary(&a.out, "summary", &suite, &rows)?;
+    println!("merge: {} runs of suite {suite} into {}", rows.len(), a.out.join("summary.md").display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(predictor: &str, l2: f64) -> RunRow {
+        RunRow {
+            key: RunKey { scenario: "4way_stop".into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into() },
+            status: "ok".into(),
+            error: None,
+            metrics: BTreeMap::from([("forecast.l2_cm.3s".to_string(), l2)]),
+            peak_rss_mib: None,
+        }
+    }
+
+    #[test]
+    fn regressions_name_the_metric_and_the_change() {
+        let base = [row("oracle", 100.0)];
+        assert!(regressions(&[row("oracle", 100.0)], &base, "0").unwrap().is_empty());
+        let r = regressions(&[row("oracle", 104.0)], &base, "5%").unwrap();
+        assert!(r.is_empty(), "{r:?}");
+        let r = regressions(&[row("oracle", 106.0)], &base, "5%").unwrap();
+        assert_eq!(r.len(), 1);
+        assert!(r[0].contains("forecast.l2_cm.3s 100 -> 106") && r[0].contains("+6.0"), "{}", r[0]);
+        assert!(regressions(&[], &base, "-1").is_err());
+    }
+
+    #[test]
+    fn shards_partition_the_suite() {
+        let suite = builtin("benchmark").unwrap();
+        let all = runs(&suite);
+        assert_eq!(all.len(), 6 * 3 * 8 * 2);
+        let mut seen = Vec::new();
+        for k in 0..7 {
+            seen.extend(all.iter().enumerate().filter(|(i, _)| i % 7 == k).map(|(_, r)| r.clone()));
+        }
+        seen.sort();
+        let mut sorted = all.clone();
+        sorted.sort();
+        assert_eq!(seen, sorted);
+        assert!(parse_shard("3/3").is_err() && parse_shard("0/0").is_err() && parse_shard("x").is_err());
+        assert_eq!(parse_shard("2/5").unwrap(), (2, 5));
+    }
+}

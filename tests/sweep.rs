@@ -1,0 +1,75 @@
+//! `harness sweep`: a suite with one broken scenario reports that run as failed and finishes the others; the
+//! summary files are written; shards partition the runs and `harness merge` joins them into the same summary;
+//! a baseline with a moved metric is a regression (exit 1) that names the metric.
+
+use std::fs;
+
+use crate::util::{harness, ok, scratch};
+
+#[test]
+fn a_broken_run_is_reported_and_the_rest_finish() {
+    let dir = scratch("sweep_broken");
+    let broken = dir.join("broken_scenario");
+    fs::create_dir_all(&broken).expect("mkdir");
+    fs::write(broken.join("scenario.toml"), "name = \"broken_scenario\"\nbackend = \"sumo\"\n").expect("write toml");
+    let suite = dir.join("suite.toml");
+    fs::write(
+        &suite,
+        format!("name = \"tmp\"\nscenarios = [\"car_following\", \"{}\"]\nseeds = [1]\npredictors = [\"const-velocity\", \"oracle\"]\nframes = 40\n", broken.display()),
+    )
+    .expect("write suite");
+    let results = dir.join("results");
+    let r = results.to_str().expect("utf-8");
+    let out = harness(&["sweep", "--suite", suite.to_str().expect("utf-8"), "--results", r, "--jobs", "2"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("4 runs, 2 ok, 2 failed"), "{stdout}");
+    let summary: serde_json::Value = serde_json::from_slice(&fs::read(results.join("tmp/summary.json")).expect("summary.json")).expect("JSON");
+    let runs = summary["runs"].as_array().expect("runs");
+    let ok_runs: Vec<_> = runs.iter().filter(|r| r["status"] == "ok").collect();
+    assert_eq!(ok_runs.len(), 2);
+    assert!(ok_runs.iter().all(|r| r["scenario"] == "car_following" && r["metrics"]["detection.num_gt"].as_f64().is_some()));
+    let failed: Vec<_> = runs.iter().filter(|r| r["status"] == "failed").collect();
+    assert!(failed.iter().all(|r| r["error"].as_str().is_some_and(|e| !e.is_empty())), "{failed:?}");
+    for f in ["summary.csv", "summary.md"] {
+        assert!(results.join("tmp").join(f).is_file(), "{f}");
+    }
+    // Shards 0/2 and 1/2 of the same suite, merged, give the same rows.
+    for k in ["0/2", "1/2"] {
+        let _ = harness(&["sweep", "--suite", suite.to_str().expect("utf-8"), "--results", r, "--shard", k, "--resume"]);
+    }
+    let merged = dir.join("merged");
+    ok(
+        harness(&["merge", results.join("tmp/summary.shard-0-of-2.json").to_str().expect("utf-8"), results.join("tmp/summary.shard-1-of-2.json").to_str().expect("utf-8"), "--out", merged.to_str().expect("utf-8")]),
+        "merge",
+    );
+    let m: serde_json::Value = serde_json::from_slice(&fs::read(merged.join("summary.json")).expect("merged")).expect("JSON");
+    let keys = |v: &serde_json::Value| v["runs"].as_array().expect("runs").iter().map(|r| (r["scenario"].to_string(), r["predictor"].to_string(), r["status"].to_string())).collect::<Vec<_>>();
+    assert_eq!(keys(&m), keys(&summary));
+    // A baseline whose oracle L2 differs is a regression naming the metric.
+    let mut base = summary.clone();
+    for r in base["runs"].as_array_mut().expect("runs") {
+        if r["predictor"] == "oracle" && r["status"] == "ok" {
+            r["metrics"]["forecast.l2_cm.3s"] = serde_json::json!(7.0);
+        }
+    }
+    let base_path = dir.join("base.json");
+    fs::write(&base_path, serde_json::to_vec(&base).expect("json")).expect("write");
+    let only_ok = dir.join("ok_suite.toml");
+    fs::write(&only_ok, "name = \"tmp\"\nscenarios = [\"car_following\"]\nseeds = [1]\npredictors = [\"const-velocity\", \"oracle\"]\nframes = 40\n").expect("write");
+    let out = harness(&["sweep", "--suite", only_ok.to_str().expect("utf-8"), "--results", r, "--resume", "--baseline", base_path.to_str().expect("utf-8"), "--tolerance", "1%"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(stdout.contains("regression: car_following seed 1 oracle hdl64: forecast.l2_cm.3s 7 -> 0"), "{stdout}");
+}
+
+/// The `ci` suite against its committed baseline (regenerate with
+/// `harness sweep --suite ci && cp results/ci/summary.json results/baselines/ci.json` when a change is meant).
+#[test]
+fn the_ci_suite_matches_its_committed_baseline() {
+    let dir = scratch("sweep_ci");
+    let baseline = crate::util::repo().join("results/baselines/ci.json");
+    let out = harness(&["sweep", "--suite", "ci", "--results", dir.to_str().expect("utf-8"), "--jobs", "2", "--baseline", baseline.to_str().expect("utf-8"), "--tolerance", "1e-6"]);
+    assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("8 runs, 8 ok, 0 failed"));
+}
