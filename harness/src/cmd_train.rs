@@ -156,19 +156,19 @@ fn loss_curve(history: &[LossPoint], path: &Path) -> Result<()> {
             .map(|c| (c.last().map(|p| p.iteration).unwrap_or(0) as f64, c.iter().map(|p| f64::from(f(p))).sum::<f64>() / c.len() as f64))
             .collect()
     };
-    let chart = Chart {
-        title: "training loss (mean per window)".into(),
-        x_label: "iteration".into(),
-        y_label: "loss".into(),
-        x_range: None,
-        y_range: None,
-        series: vec![
-            Series { label: "total".into(), points: smooth(&|p| p.total), rgb: PALETTE[5] },
-            Series { label: "cls (BCE, mined)".into(), points: smooth(&|p| p.cls), rgb: PALETTE[0] },
-            Series { label: "box (smooth L1)".into(), points: smooth(&|p| p.reg), rgb: PALETTE[1] },
-            Series { label: "trajectory NLL".into(), points: smooth(&|p| p.nll), rgb: PALETTE[2] },
-        ],
-    };
+    let series = vec![
+        Series { label: "total".into(), points: smooth(&|p| p.total), rgb: PALETTE[5] },
+        Series { label: "cls (BCE, mined)".into(), points: smooth(&|p| p.cls), rgb: PALETTE[0] },
+        Series { label: "box (smooth L1)".into(), points: smooth(&|p| p.reg), rgb: PALETTE[1] },
+        Series { label: "trajectory NLL".into(), points: smooth(&|p| p.nll), rgb: PALETTE[2] },
+    ];
+    // The first windows (an untrained model's NLL is in the hundreds) would flatten the rest: the y axis spans
+    // the values after the first 5 % of the run.
+    let after: Vec<f64> = series.iter().flat_map(|s| s.points.iter().skip(s.points.len() / 20).map(|p| p.1)).filter(|v| v.is_finite()).collect();
+    let lo = after.iter().copied().fold(0.0f64, f64::min);
+    let hi = after.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let y_range = (hi.is_finite() && hi > lo).then(|| (lo, hi * 1.1));
+    let chart = Chart { title: "training loss (mean per window)".into(), x_label: "iteration".into(), y_label: "loss".into(), x_range: None, y_range, series };
     let png = render_chart(&chart).map_err(anyhow::Error::msg)?;
     spagnn::checkpoint::write_atomic(path, &png)?;
     Ok(())
