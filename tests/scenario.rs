@@ -81,3 +81,15 @@ fn the_default_predictor_is_the_committed_model_and_is_deterministic() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("no usable checkpoint") && err.contains("harness train"), "{err}");
 }
+
+/// `--json`: one JSON object on stdout with the run, its metrics and the stage times.
+#[test]
+fn json_summary_on_stdout() {
+    let dir = scratch("scenario_json");
+    let out = ok(harness(&["scenario", "car_following", "--frames", "20", "--predictor", "oracle", "--pictures", "0", "--json", "--results", dir.to_str().expect("utf-8")]), "scenario --json");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    assert_eq!(v["run"]["predictor"], "oracle");
+    assert!(v["metrics"]["detection"]["ap"]["0.5"].is_number(), "{v}");
+    assert!(v["stage_ms"]["frame"].as_f64().is_some_and(|ms| ms > 0.0), "{v}");
+    assert!(std::path::Path::new(v["results"].as_str().expect("results")).join("metrics.json").is_file());
+}

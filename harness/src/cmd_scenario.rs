@@ -56,6 +56,10 @@ pub struct ScenarioArgs {
     /// Draw every Nth frame into bev/NNNNNN.png and scenario.gif (0: no pictures).
     #[arg(long, default_value_t = 10)]
     pictures: u64,
+    /// Print a machine-readable summary (JSON: the run, its metrics, the stage times, the results folder) on
+    /// stdout instead of the table.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Sweeps of point history the visibility rule looks at (the cpu grid's T - 1).
@@ -190,9 +194,14 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     });
     let dir = writer.finish(&run, &report)?;
     drop(sim);
-    print_summary(&spec.name, seed, a.predictor, records.len(), &report);
-    times.print(eval_s, records.len());
-    println!("results in {}", dir.display());
+    if a.json {
+        let summary = serde_json::json!({"run": run, "metrics": report, "stage_ms": times.medians_ms(), "results": dir});
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        print_summary(&spec.name, seed, a.predictor, records.len(), &report);
+        times.print(eval_s, records.len());
+        println!("results in {}", dir.display());
+    }
     Ok(())
 }
 
@@ -214,6 +223,14 @@ fn median(v: &[f64]) -> f64 {
 }
 
 impl StageTimes {
+    /// Median milliseconds per frame of each stage and of the whole frame.
+    fn medians_ms(&self) -> serde_json::Value {
+        let n = self.traffic.len();
+        let whole: Vec<f64> = (0..n).map(|i| [&self.traffic, &self.lidar, &self.voxels, &self.map, &self.model, &self.metrics].iter().map(|v| v.get(i).copied().unwrap_or(0.0)).sum()).collect();
+        let m = |v: &[f64]| if v.is_empty() { serde_json::Value::Null } else { serde_json::json!(median(v) * 1e3) };
+        serde_json::json!({"traffic": m(&self.traffic), "lidar": m(&self.lidar), "voxels": m(&self.voxels), "map": m(&self.map), "model": m(&self.model), "metrics": m(&self.metrics), "frame": m(&whole)})
+    }
+
     /// The per-stage breakdown: median and mean ms per frame; the evaluation at the end is spread over the frames.
     fn print(&self, eval_s: f64, frames: usize) {
         let n = self.traffic.len();
