@@ -64,30 +64,10 @@ pub fn venv_dir() -> PathBuf {
     }
 }
 
-fn requirements_hash() -> String {
-    let digest = Sha256::digest(REQUIREMENTS.as_bytes());
-    digest.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// Makes sure the venv exists with exactly the pinned requirements, creating it (once, under a file lock, so
 /// parallel processes wait for one another) and printing what it does.
 pub fn ensure_venv() -> Result<PythonEnv, TrafficError> {
-    let venv = venv_dir();
-    let env = locate(&venv);
-    let want = requirements_hash();
-    if is_ready(&venv, &want) {
-        return Ok(env);
-    }
-    let parent = venv.parent().unwrap_or(Path::new("."));
-    fs::create_dir_all(parent).map_err(|e| TrafficError::io(parent, e))?;
-    let lock_path = venv.with_extension("lock");
-    let lock = File::create(&lock_path).map_err(|e| TrafficError::io(&lock_path, e))?;
-    lock.lock().map_err(|e| TrafficError::io(&lock_path, e))?;
-    // Another process may have finished the install while we waited for the lock.
-    if !is_ready(&venv, &want) {
-        install(&venv, &env, &want, REQUIREMENTS, "the pinned Python requirements (SUMO, libsumo, highway-env)")?;
-    }
-    Ok(env)
+    ensure_pinned(&venv_dir(), REQUIREMENTS, "the pinned Python requirements (SUMO, libsumo, highway-env)")
 }
 
 /// Benchmark-only: PyTorch (CPU use of the PyPI wheel), the peer of `harness bench model`. Installed on demand
@@ -97,9 +77,14 @@ pub const TORCH_BENCH_REQUIREMENTS: &str = include_str!("../../python/requiremen
 /// Makes sure the PyTorch benchmark venv exists with its pinned requirements (several GB on first use).
 pub fn ensure_torch_bench_venv() -> Result<PythonEnv, TrafficError> {
     let venv = venv_dir().with_file_name(".venv-bench-torch");
-    let env = locate(&venv);
-    let want: String = Sha256::digest(TORCH_BENCH_REQUIREMENTS.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
-    if is_ready(&venv, &want) {
+    ensure_pinned(&venv, TORCH_BENCH_REQUIREMENTS, "the benchmark-only PyTorch (about 3 GB to download, 5.4 GB on disk)")
+}
+
+/// A venv at `venv` holding exactly `requirements` (stamped with their sha256), installed under a file lock.
+fn ensure_pinned(venv: &Path, requirements: &str, what: &str) -> Result<PythonEnv, TrafficError> {
+    let env = locate(venv);
+    let want: String = Sha256::digest(requirements.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    if is_ready(venv, &want) {
         return Ok(env);
     }
     let parent = venv.parent().unwrap_or(Path::new("."));
@@ -107,8 +92,9 @@ pub fn ensure_torch_bench_venv() -> Result<PythonEnv, TrafficError> {
     let lock_path = venv.with_extension("lock");
     let lock = File::create(&lock_path).map_err(|e| TrafficError::io(&lock_path, e))?;
     lock.lock().map_err(|e| TrafficError::io(&lock_path, e))?;
-    if !is_ready(&venv, &want) {
-        install(&venv, &env, &want, TORCH_BENCH_REQUIREMENTS, "the benchmark-only PyTorch (about 3 GB to download, 5.4 GB on disk)")?;
+    // Another process may have finished the install while we waited for the lock.
+    if !is_ready(venv, &want) {
+        install(venv, &env, &want, requirements, what)?;
     }
     Ok(env)
 }
