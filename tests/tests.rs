@@ -5,6 +5,7 @@ mod util;
 
 mod bad_input;
 mod determinism;
+mod ego_yield;
 mod eval;
 mod generate;
 mod scenario;

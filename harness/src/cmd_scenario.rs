@@ -3,9 +3,13 @@
 //! written to `results/<scenario>/<run_id>/` (run.json, frames.jsonl, metrics.json) and summarised.
 //!
 //! Predictors: the model (`spagnn` and its ablation variants, from a checkpoint) and the named baselines
-//! (`const-velocity`, `oracle`). The ego is driven by SUMO (the loop is closed through the sensor only).
-//! A learned predictor sees each frame when it is simulated (its sweep history and the map around the ego),
-//! never the future; the record is written once the 3 s future is known, for the metrics.
+//! (`const-velocity`, `oracle`). The ego (`--ego`) is driven by SUMO (`sumo`: the loop is closed through the
+//! sensor only) or by the forecast-aware planner of [`crate::ego_policy`] (`yield`: the predictor's forecasts
+//! of each frame set the speed commanded for the next step).
+//! A predictor sees each frame when it is simulated (a learned one: its sweep history and the map around the
+//! ego), never the future, with one named exception: the `oracle`, which with `--ego sumo` reads the recorded
+//! future and with `--ego yield` a look-ahead of the simulation itself (state saved, 3 s simulated with the ego
+//! holding its speed, state restored). The record is written once the 3 s future is known, for the metrics.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::path::PathBuf;
@@ -19,7 +23,7 @@ use scene::{EgoCommand, SceneFrame};
 use sensor_sim::{LidarProfile, cast_sweep, is_visible, points_per_actor};
 
 use crate::model_predictor::ModelPredictor;
-use crate::predictors::{Predictor, STEPS, box_record, predict};
+use crate::predictors::{Baseline, Predictor, STEPS, box_record, predict};
 use crate::results::RunWriter;
 use crate::scenario_arg::ScenarioArg;
 
@@ -43,6 +47,10 @@ pub struct ScenarioArgs {
     /// Frames to score (default: the scenario's whole duration).
     #[arg(long)]
     frames: Option<u64>,
+    /// Who drives the ego: SUMO's driver model, or the forecast-aware planner that yields to the predictor's
+    /// forecasts (SUMO scenarios).
+    #[arg(long, value_enum, default_value_t = EgoPolicy::Sumo)]
+    ego: EgoPolicy,
     /// Target recall of the operating point.
     #[arg(long, default_value_t = 0.8)]
     recall: f64,
@@ -62,6 +70,16 @@ pub struct ScenarioArgs {
     json: bool,
 }
 
+/// Who drives the ego.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EgoPolicy {
+    /// SUMO's own driver model (the loop is closed through the sensor only).
+    Sumo,
+    /// Follows its route at the road's speed and brakes for the predictor's forecasts.
+    Yield,
+}
+
 /// Sweeps of point history the visibility rule looks at (the cpu grid's T - 1).
 const PAST_SWEEPS: usize = 4;
 
@@ -73,7 +91,8 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let wanted = a.frames.unwrap_or_else(|| spec.num_frames());
     // An explicit --run-id is never overwritten; the default one gets _2, _3, ... when it exists already.
     let run_id = a.run_id.clone().unwrap_or_else(|| {
-        let base = format!("{}_{}_s{seed}", serde_plain(&a.predictor), profile.name);
+        let ego = if a.ego == EgoPolicy::Yield { "_yield" } else { "" };
+        let base = format!("{}_{}{ego}_s{seed}", serde_plain(&a.predictor), profile.name);
         let taken = |id: &str| a.results.join(&spec.name).join(id).exists();
         (1..).map(|n| if n == 1 { base.clone() } else { format!("{base}_{n}") }).find(|id| !taken(id)).unwrap_or(base)
     });
@@ -89,6 +108,9 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         // Refuse a missing or broken checkpoint before anything is simulated or written.
         spagnn::checkpoint::load_config(dir).with_context(|| format!("predictor {}: no usable checkpoint at {} (train one with `harness train --out {}`)", serde_plain(&a.predictor), dir.display(), dir.display()))?;
     }
+    if a.ego == EgoPolicy::Yield && spec.backend != traffic::Backend::Sumo {
+        anyhow::bail!("--ego yield needs a SUMO scenario: {} runs on highway-env, whose ego this harness can neither hand over nor look ahead with", spec.name);
+    }
     let mut sim = traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?;
     let mut model = match &checkpoint {
         Some(dir) => {
@@ -103,6 +125,9 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     // The evaluated region: the model's BEV grid (the cpu grid for the baselines), so that every predictor is
     // scored on the same actors.
     let eval_grid = model.as_ref().map(|m| m.grid.clone()).unwrap_or_else(sensor_sim::BevGrid::cpu);
+    let junctions = conflict_junctions(sim.map());
+    // How far ahead of the ego's centre the predictor sees: the region's forward edge, LiDAR x, plus the mount.
+    let sight_m = eval_grid.x_max_m + m.x_m;
     let mut writer = RunWriter::create(&a.results, &spec.name, &run_id)?;
     let bar = ProgressBar::new(wanted).with_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames {per_sec} eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -115,13 +140,16 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let mut pictures = Pictures::new(writer.staging(), a.pictures)?;
     let mut picture_points: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     let mut records = Vec::new();
-    let mut model_dets: Vec<Vec<metrics::DetectionRecord>> = Vec::new();
+    // Detections made when their frame was simulated (the model's always; a baseline's with --ego yield);
+    // `None`: made when the frame is scored.
+    let mut early_dets: Vec<Option<Vec<metrics::DetectionRecord>>> = Vec::new();
     let mut times = StageTimes::default();
     let mut ended = false;
+    let mut command = EgoCommand::default();
     while (records.len() as u64) < wanted {
         if !ended && frames.len() < records.len() + STEPS + 1 {
             let t0 = Instant::now();
-            let next = sim.next_frame(&EgoCommand::default())?;
+            let next = sim.next_frame(&command)?;
             times.traffic.push(t0.elapsed().as_secs_f64());
             match next {
                 Some(f) => {
@@ -139,13 +167,48 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
                             .collect();
                         picture_points.insert(frames.len(), above);
                     }
-                    if let Some(mp) = model.as_mut() {
+                    let k = frames.len();
+                    let early = if let Some(mp) = model.as_mut() {
                         let before = mp.times;
-                        model_dets.push(mp.predict(&f, sweep)?);
+                        let dets = mp.predict(&f, sweep)?;
                         times.voxels.push(mp.times.voxels_s - before.voxels_s);
                         times.map.push(mp.times.map_s - before.map_s);
                         times.model.push(mp.times.model_s - before.model_s);
+                        Some(dets)
+                    } else if a.ego == EgoPolicy::Yield {
+                        let t4 = Instant::now();
+                        let in_range = in_region(&eval_grid, &mount, &f);
+                        let seen: Vec<u32> = points[k].iter().zip(&in_range).map(|(&p, &r)| if r { p } else { 0 }).collect();
+                        let dets = match a.predictor.baseline() {
+                            Some(Baseline::Oracle) => {
+                                let mut ahead = vec![f.clone()];
+                                ahead.extend(sim.rollout(STEPS, f.ego.speed)?);
+                                predict(Baseline::Oracle, &ahead, 0, &seen)
+                            }
+                            Some(b) => {
+                                frames.push(f.clone());
+                                let d = predict(b, &frames, k, &seen);
+                                frames.pop();
+                                d
+                            }
+                            None => Vec::new(),
+                        };
+                        times.model.push(t4.elapsed().as_secs_f64());
+                        Some(dets)
+                    } else {
+                        None
+                    };
+                    if a.ego == EgoPolicy::Yield {
+                        let t5 = Instant::now();
+                        if k == 0 {
+                            sim.take_ego_control().context("--ego yield")?;
+                        }
+                        let path = sim.ego_path()?;
+                        let plan = crate::ego_policy::plan(&f.ego, &path, early.as_deref().unwrap_or_default(), sight_m);
+                        command = EgoCommand { target_speed_mps: Some(plan.target_speed_mps) };
+                        times.planner.push(t5.elapsed().as_secs_f64());
                     }
+                    early_dets.push(early);
                     frames.push(f);
                     continue;
                 }
@@ -158,14 +221,16 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         }
         let t2 = Instant::now();
         let in_range = in_region(&eval_grid, &mount, &frames[k]);
-        let detections = match a.predictor.baseline() {
-            Some(b) => {
+        let detections = match (early_dets[k].take(), a.predictor.baseline()) {
+            (Some(d), _) => d,
+            (None, Some(b)) => {
                 let seen: Vec<u32> = points[k].iter().zip(&in_range).map(|(&p, &r)| if r { p } else { 0 }).collect();
                 predict(b, &frames, k, &seen)
             }
-            None => std::mem::take(&mut model_dets[k]),
+            (None, None) => Vec::new(),
         };
-        let record = frame_record(&frames, k, &points[k], &in_range, &mut history, detections);
+        let mut record = frame_record(&frames, k, &points[k], &in_range, &mut history, detections);
+        record.ego.in_junction = junctions.iter().any(|j| crate::geometry::point_in_polygon([record.ego.x, record.ego.y], j));
         times.metrics.push(t2.elapsed().as_secs_f64());
         if let Some(pts) = picture_points.remove(&k) {
             pictures.draw(sim.map(), &frames[k], &record, &pts)?;
@@ -189,7 +254,7 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         "scenario": spec.name, "scenario_dir": spec.dir, "seed": seed, "predictor": a.predictor,
         "checkpoint": model.as_ref().map(|m| serde_json::json!({"dir": m.dir, "sha256": m.sha256, "preset": m.config.preset, "variant": m.config.variant.name()})),
         "grid": model.as_ref().map(|m| m.config.input.clone()),
-        "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": "sumo",
+        "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": a.ego,
         "crate_version": env!("CARGO_PKG_VERSION"), "git_commit": git_commit(),
     });
     let dir = writer.finish(&run, &report)?;
@@ -213,6 +278,7 @@ struct StageTimes {
     voxels: Vec<f64>,
     map: Vec<f64>,
     model: Vec<f64>,
+    planner: Vec<f64>,
     metrics: Vec<f64>,
 }
 
@@ -226,19 +292,19 @@ impl StageTimes {
     /// Median milliseconds per frame of each stage and of the whole frame.
     fn medians_ms(&self) -> serde_json::Value {
         let n = self.traffic.len();
-        let whole: Vec<f64> = (0..n).map(|i| [&self.traffic, &self.lidar, &self.voxels, &self.map, &self.model, &self.metrics].iter().map(|v| v.get(i).copied().unwrap_or(0.0)).sum()).collect();
+        let whole: Vec<f64> = (0..n).map(|i| [&self.traffic, &self.lidar, &self.voxels, &self.map, &self.model, &self.planner, &self.metrics].iter().map(|v| v.get(i).copied().unwrap_or(0.0)).sum()).collect();
         let m = |v: &[f64]| if v.is_empty() { serde_json::Value::Null } else { serde_json::json!(median(v) * 1e3) };
-        serde_json::json!({"traffic": m(&self.traffic), "lidar": m(&self.lidar), "voxels": m(&self.voxels), "map": m(&self.map), "model": m(&self.model), "metrics": m(&self.metrics), "frame": m(&whole)})
+        serde_json::json!({"traffic": m(&self.traffic), "lidar": m(&self.lidar), "voxels": m(&self.voxels), "map": m(&self.map), "model": m(&self.model), "planner": m(&self.planner), "metrics": m(&self.metrics), "frame": m(&whole)})
     }
 
     /// The per-stage breakdown: median and mean ms per frame; the evaluation at the end is spread over the frames.
     fn print(&self, eval_s: f64, frames: usize) {
         let n = self.traffic.len();
         let per_frame: Vec<f64> = (0..n)
-            .map(|i| [&self.traffic, &self.lidar, &self.voxels, &self.map, &self.model, &self.metrics].iter().map(|v| v.get(i).copied().unwrap_or(0.0)).sum::<f64>())
+            .map(|i| [&self.traffic, &self.lidar, &self.voxels, &self.map, &self.model, &self.planner, &self.metrics].iter().map(|v| v.get(i).copied().unwrap_or(0.0)).sum::<f64>())
             .collect();
         println!("  stage times per frame (median / mean ms):");
-        for (name, v) in [("traffic", &self.traffic), ("LiDAR", &self.lidar), ("compensation + voxels", &self.voxels), ("map raster", &self.map), ("model", &self.model), ("metrics (records)", &self.metrics)] {
+        for (name, v) in [("traffic", &self.traffic), ("LiDAR", &self.lidar), ("compensation + voxels", &self.voxels), ("map raster", &self.map), ("predictor", &self.model), ("ego planner", &self.planner), ("metrics (records)", &self.metrics)] {
             if !v.is_empty() {
                 println!("    {name:<24} {:>8.2} / {:>8.2}", median(v) * 1e3, v.iter().sum::<f64>() / v.len() as f64 * 1e3);
             }
@@ -247,6 +313,20 @@ impl StageTimes {
         let whole = median(&per_frame);
         println!("    {:<24} {:>8.2} / {:>8.2}  ({:.2}x real time at 0.1 s per frame)", "whole frame", whole * 1e3, per_frame.iter().sum::<f64>() / n.max(1) as f64 * 1e3, if whole > 0.0 { 0.1 / whole } else { 0.0 });
     }
+}
+
+/// Outlines of the junctions where roads cross or merge: those whose connectors (internal lanes `:<id>_<n>_<k>`)
+/// come from two or more incoming edges. A plain join of two road pieces is not one.
+fn conflict_junctions(map: &scene::MapElements) -> Vec<Vec<scene::Point2>> {
+    let mut from_edges: BTreeMap<&str, std::collections::BTreeSet<&str>> = BTreeMap::new();
+    for c in &map.connections {
+        let Some(via) = c.via.as_deref().and_then(|v| v.strip_prefix(':')) else { continue };
+        let mut parts = via.rsplitn(3, '_');
+        let (Some(_), Some(_), Some(junction)) = (parts.next(), parts.next(), parts.next()) else { continue };
+        let edge = c.from_lane.rsplit_once('_').map_or(c.from_lane.as_str(), |(e, _)| e);
+        from_edges.entry(junction).or_default().insert(edge);
+    }
+    map.junctions.iter().filter(|j| from_edges.get(j.id.as_str()).is_some_and(|e| e.len() >= 2)).map(|j| j.polygon.clone()).collect()
 }
 
 /// Whether each actor's centre lies inside `grid` around the ego (current LiDAR frame).
@@ -279,7 +359,7 @@ fn frame_record(frames: &[SceneFrame], k: usize, points: &[u32], in_range: &[boo
     FrameRecord {
         frame: f.frame,
         t: f.t,
-        ego: EgoPose { x: f.ego.x, y: f.ego.y, heading: f.ego.heading },
+        ego: EgoPose { x: f.ego.x, y: f.ego.y, heading: f.ego.heading, in_junction: false },
         actors,
         detections,
     }

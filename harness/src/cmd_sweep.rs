@@ -32,6 +32,9 @@ pub struct Suite {
     /// LiDAR profiles.
     #[serde(default = "default_lidar")]
     pub lidar: Vec<String>,
+    /// Ego policies (`harness scenario --ego` values).
+    #[serde(default = "default_ego")]
+    pub ego: Vec<String>,
     /// Frames per run (default: each scenario's duration).
     #[serde(default)]
     pub frames: Option<u64>,
@@ -39,6 +42,14 @@ pub struct Suite {
 
 fn default_lidar() -> Vec<String> {
     vec!["hdl64".into()]
+}
+
+fn default_ego() -> Vec<String> {
+    vec!["sumo".into()]
+}
+
+fn is_sumo(e: &str) -> bool {
+    e == "sumo"
 }
 
 /// The built-in suites.
@@ -51,6 +62,7 @@ fn builtin(name: &str) -> Option<Suite> {
             seeds: vec![1],
             predictors: s(&["const-velocity", "oracle"]),
             lidar: s(&["hdl64"]),
+            ego: s(&["sumo", "yield"]),
             frames: Some(300),
         }),
         "benchmark" => Some(Suite {
@@ -59,6 +71,7 @@ fn builtin(name: &str) -> Option<Suite> {
             seeds: vec![1, 2, 3],
             predictors: s(&["spagnn", "mlp", "mlp-rroi", "gnn", "gnn-global-boxes", "gnn-relative-boxes", "const-velocity", "oracle"]),
             lidar: s(&["hdl64", "hdl32"]),
+            ego: s(&["sumo", "yield"]),
             frames: None,
         }),
         _ => None,
@@ -76,15 +89,25 @@ pub struct RunKey {
     pub predictor: String,
     /// LiDAR profile.
     pub lidar: String,
+    /// Ego policy (absent in summaries written before the forecast-aware ego: `sumo`).
+    #[serde(default = "sumo_ego", skip_serializing_if = "is_sumo")]
+    pub ego: String,
+}
+
+fn sumo_ego() -> String {
+    "sumo".into()
 }
 
 impl RunKey {
+    /// The run id `harness scenario` would choose by default.
     fn run_id(&self) -> String {
-        format!("{}_{}_s{}", self.predictor, self.lidar, self.seed)
+        let ego = if is_sumo(&self.ego) { String::new() } else { format!("_{}", self.ego) };
+        format!("{}_{}{ego}_s{}", self.predictor, self.lidar, self.seed)
     }
 
     fn label(&self) -> String {
-        format!("{} seed {} {} {}", self.scenario, self.seed, self.predictor, self.lidar)
+        let ego = if is_sumo(&self.ego) { String::new() } else { format!(" ego {}", self.ego) };
+        format!("{} seed {} {} {}{ego}", self.scenario, self.seed, self.predictor, self.lidar)
     }
 }
 
@@ -154,8 +177,8 @@ fn load_suite(name: &str) -> Result<Suite> {
     }
     let text = std::fs::read_to_string(path).with_context(|| format!("--suite {name}"))?;
     let suite: Suite = toml::from_str(&text).map_err(|e| anyhow::anyhow!("--suite {name}: {}", e.to_string().trim_end()))?;
-    if suite.scenarios.is_empty() || suite.seeds.is_empty() || suite.predictors.is_empty() || suite.lidar.is_empty() {
-        bail!("--suite {name}: scenarios, seeds, predictors and lidar must each list at least one value");
+    if suite.scenarios.is_empty() || suite.seeds.is_empty() || suite.predictors.is_empty() || suite.lidar.is_empty() || suite.ego.is_empty() {
+        bail!("--suite {name}: scenarios, seeds, predictors, lidar and ego must each list at least one value");
     }
     if suite.name.is_empty() || suite.name.contains(['/', '\\']) || suite.name.starts_with('.') {
         bail!("--suite {name}: name '{}' must be a plain folder name", suite.name);
@@ -178,8 +201,10 @@ pub fn runs(suite: &Suite) -> Vec<RunKey> {
     for scenario in &suite.scenarios {
         for &seed in &suite.seeds {
             for lidar in &suite.lidar {
-                for predictor in &suite.predictors {
-                    out.push(RunKey { scenario: scenario.clone(), seed, predictor: predictor.clone(), lidar: lidar.clone() });
+                for ego in &suite.ego {
+                    for predictor in &suite.predictors {
+                        out.push(RunKey { scenario: scenario.clone(), seed, predictor: predictor.clone(), lidar: lidar.clone(), ego: ego.clone() });
+                    }
                 }
             }
         }
@@ -216,7 +241,7 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
         Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("locating the harness binary: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None },
     };
     let mut cmd = Command::new(exe);
-    cmd.args(["scenario", &key.scenario, "--seed", &key.seed.to_string(), "--predictor", &key.predictor, "--lidar", &key.lidar, "--pictures", "0"]);
+    cmd.args(["scenario", &key.scenario, "--seed", &key.seed.to_string(), "--predictor", &key.predictor, "--lidar", &key.lidar, "--ego", &key.ego, "--pictures", "0"]);
     cmd.arg("--results").arg(runs_root).args(["--run-id", &key.run_id()]);
     if let Some(f) = suite.frames {
         cmd.args(["--frames", &f.to_string()]);
@@ -269,7 +294,7 @@ fn scenario_name(s: &str) -> String {
 }
 
 /// Metrics in the tables, in order.
-const TABLE: [(&str, &str); 12] = [
+const TABLE: [(&str, &str); 14] = [
     ("detection.ap.0.5", "AP.5"),
     ("detection.ap.0.7", "AP.7"),
     ("forecast.l2_cm.0s", "L2 0s cm"),
@@ -281,6 +306,8 @@ const TABLE: [(&str, &str); 12] = [
     ("collision_permille.0-3s", "coll 0-3s"),
     ("ego.collisions", "ego coll"),
     ("ego.progress_m", "ego prog m"),
+    ("ego.time_to_clear_junction_s", "ego clear s"),
+    ("ego.min_ttc_s", "ego min TTC s"),
     ("forecast.num_matched", "matched"),
 ];
 
@@ -288,22 +315,22 @@ fn write_summary(dir: &Path, stem: &str, suite: &str, rows: &[RunRow]) -> Result
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let json = serde_json::to_vec_pretty(&serde_json::json!({"suite": suite, "runs": rows}))?;
     spagnn::checkpoint::write_atomic(&dir.join(format!("{stem}.json")), &json)?;
-    let mut csv = String::from("scenario,seed,predictor,lidar,status,peak_rss_mib");
+    let mut csv = String::from("scenario,seed,predictor,lidar,ego,status,peak_rss_mib");
     for (k, _) in TABLE {
         csv.push(',');
         csv.push_str(k);
     }
     csv.push('\n');
-    let mut md = format!("# {suite}\n\n| scenario | seed | predictor | lidar | status |");
+    let mut md = format!("# {suite}\n\n| scenario | seed | predictor | lidar | ego | status |");
     for (_, h) in TABLE {
         md.push_str(&format!(" {h} |"));
     }
-    md.push_str("\n|---|---|---|---|---|");
+    md.push_str("\n|---|---|---|---|---|---|");
     md.push_str(&"---|".repeat(TABLE.len()));
     md.push('\n');
     for r in rows {
-        csv.push_str(&format!("{},{},{},{},{},{}", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.status, r.peak_rss_mib.map(|m| format!("{m:.0}")).unwrap_or_default()));
-        md.push_str(&format!("| {} | {} | {} | {} | {} |", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.status));
+        csv.push_str(&format!("{},{},{},{},{},{},{}", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.key.ego, r.status, r.peak_rss_mib.map(|m| format!("{m:.0}")).unwrap_or_default()));
+        md.push_str(&format!("| {} | {} | {} | {} | {} | {} |", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.key.ego, r.status));
         for (k, _) in TABLE {
             let v = r.metrics.get(k).map(|v| format!("{v:.3}")).unwrap_or_default();
             csv.push(',');
@@ -467,7 +494,7 @@ mod tests {
 
     fn row(predictor: &str, l2: f64) -> RunRow {
         RunRow {
-            key: RunKey { scenario: "4way_stop".into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into() },
+            key: RunKey { scenario: "4way_stop".into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into(), ego: "sumo".into() },
             status: "ok".into(),
             error: None,
             metrics: BTreeMap::from([("forecast.l2_cm.3s".to_string(), l2)]),
@@ -491,7 +518,7 @@ mod tests {
     fn shards_partition_the_suite() {
         let suite = builtin("benchmark").unwrap();
         let all = runs(&suite);
-        assert_eq!(all.len(), 6 * 3 * 8 * 2);
+        assert_eq!(all.len(), 6 * 3 * 8 * 2 * 2);
         let mut seen = Vec::new();
         for k in 0..7 {
             seen.extend(all.iter().enumerate().filter(|(i, _)| i % 7 == k).map(|(_, r)| r.clone()));

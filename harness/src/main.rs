@@ -10,6 +10,7 @@ mod cmd_render;
 mod cmd_scenario;
 mod cmd_sweep;
 mod cmd_train;
+mod ego_policy;
 mod font;
 mod geometry;
 mod interaction;

@@ -216,7 +216,7 @@ pub fn frame_record(s: &LoadedSample, detections: &[DetectionForecast]) -> Frame
     FrameRecord {
         frame: s.frame,
         t: (s.frame as f64 * 10.0).round() / 100.0,
-        ego: EgoPose { x: s.ego.x, y: s.ego.y, heading: s.ego.heading },
+        ego: EgoPose { x: s.ego.x, y: s.ego.y, heading: s.ego.heading, in_junction: false },
         actors: s.actors.clone(),
         detections: detections.iter().map(|d| to_world(d, &s.world_from_lidar)).collect(),
     }

@@ -103,7 +103,7 @@ mod tests {
                 FrameRecord {
                     frame: u64::from(f),
                     t,
-                    ego: EgoPose { x: 0.5 * t, y: -5.0, heading: 0.0 },
+                    ego: EgoPose { x: 0.5 * t, y: -5.0, heading: 0.0, in_junction: false },
                     actors: vec![
                         ActorRecord { id: "a".into(), bbox: bx(8.0 * t, 0.0), visible: true, points: 30, in_range: true },
                         ActorRecord { id: "b".into(), bbox: bx(40.0 - 8.0 * t, 0.4), visible: true, points: if f % 5 == 0 { 0 } else { 12 }, in_range: true },

@@ -16,7 +16,7 @@ pub struct ScenarioArg {
     #[arg(long, value_name = "PATH", conflicts_with = "scenario")]
     pub sumocfg: Option<PathBuf>,
     /// With --sumocfg: the vehicle to mount the sensor on (default: the first vehicle that appears).
-    #[arg(long, requires = "sumocfg")]
+    #[arg(id = "ego_id", long = "ego-id", value_name = "ID", requires = "sumocfg")]
     pub ego: Option<String>,
     /// With --sumocfg: seconds to record.
     #[arg(long, default_value_t = 60.0, requires = "sumocfg")]

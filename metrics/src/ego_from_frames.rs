@@ -81,7 +81,7 @@ mod tests {
         FrameRecord {
             frame: i,
             t: i as f64 * 0.1,
-            ego: EgoPose { x: ego_x, y: 0.0, heading: 0.0 },
+            ego: EgoPose { x: ego_x, y: 0.0, heading: 0.0, in_junction: false },
             actors,
             detections: vec![],
         }

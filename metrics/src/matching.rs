@@ -122,7 +122,7 @@ pub(crate) mod tests {
         FrameRecord {
             frame: index,
             t: index as f64 * 0.1,
-            ego: EgoPose { x: 0.0, y: -50.0, heading: 0.0 },
+            ego: EgoPose { x: 0.0, y: -50.0, heading: 0.0, in_junction: false },
             actors,
             detections,
         }

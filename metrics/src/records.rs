@@ -36,6 +36,10 @@ pub struct EgoPose {
     pub y: f64,
     /// Heading, radians counter-clockwise from +x.
     pub heading: f64,
+    /// Whether the ego's centre is inside a junction where roads cross or merge (for the time to clear the
+    /// junction); absent (false) when the writer does not know.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub in_junction: bool,
 }
 
 /// A bird's-eye-view box: centre, heading and sizes, world frame.
@@ -150,7 +154,7 @@ mod tests {
                                           "rho": 0.0, "eta": 0.1, "kappa": 50.0}]}]}"#;
         let f: FrameRecord = serde_json::from_str(line).expect("the documented layout parses");
         assert_eq!(f.frame, 12);
-        assert_eq!(f.ego, EgoPose { x: 1.0, y: 2.0, heading: 0.5 });
+        assert_eq!(f.ego, EgoPose { x: 1.0, y: 2.0, heading: 0.5, in_junction: false });
         assert_eq!(f.actors[0].id, "veh3");
         assert_eq!(f.actors[0].bbox.length, 4.5);
         assert_eq!(f.detections[0].gt_id, None);

@@ -8,7 +8,7 @@
 //!               "nll": {"centroid_3s": 0.0, "heading_3s": 0.0}, "entropy": {"centroid_3s": 0.0, "heading_3s": 0.0},
 //!               "num_matched": 0},
 //!  "collision_permille": {"0-1s": 0.0, "0-3s": 0.0},
-//!  "ego": {"collisions": 0, "progress_m": 0.0, "min_ttc_s": null}}
+//!  "ego": {"collisions": 0, "progress_m": 0.0, "min_ttc_s": null, "time_to_clear_junction_s": null}}
 //! ```
 //! Every number is finite: means over empty sets are 0.0 (with `num_matched` 0), rates without trajectories 0.0,
 //! AP without ground truth 0.0. The same frames give the same report bit for bit (sums run in a fixed order).
@@ -161,12 +161,21 @@ pub struct EgoReport {
     pub progress_m: f64,
     /// Minimum time to collision, seconds; `null` when never.
     pub min_ttc_s: Option<f64>,
+    /// Seconds from the first record until the ego's centre first leaves a junction it was in (records'
+    /// `ego.in_junction` going from true to false); `null` when it never was in one or never left it.
+    pub time_to_clear_junction_s: Option<f64>,
 }
 
-impl From<EgoOutcome> for EgoReport {
-    fn from(o: EgoOutcome) -> Self {
-        Self { collisions: o.collisions, progress_m: o.progress_m, min_ttc_s: o.min_ttc_s }
+impl EgoReport {
+    fn new(o: EgoOutcome, frames: &[FrameRecord]) -> Self {
+        Self { collisions: o.collisions, progress_m: o.progress_m, min_ttc_s: o.min_ttc_s, time_to_clear_junction_s: time_to_clear_junction(frames) }
     }
+}
+
+/// See [`EgoReport::time_to_clear_junction_s`].
+pub fn time_to_clear_junction(frames: &[FrameRecord]) -> Option<f64> {
+    let t0 = frames.first()?.t;
+    frames.windows(2).find(|w| w[0].ego.in_junction && !w[1].ego.in_junction).map(|w| w[1].t - t0)
 }
 
 fn check_config(cfg: &EvalConfig) -> Result<(), MetricsError> {
@@ -219,7 +228,7 @@ pub fn evaluate(frames: &[FrameRecord], cfg: &EvalConfig) -> Result<MetricsRepor
             num_matched: fc.num_matched,
         },
         collision_permille: CollisionReport { within_1s: collisions.permille_1s, within_3s: collisions.permille_3s },
-        ego: ego.into(),
+        ego: EgoReport::new(ego, frames),
     })
 }
 
@@ -235,4 +244,25 @@ pub fn pr_curve_at_iou(frames: &[FrameRecord], iou_threshold: f64) -> Result<PrC
         });
     }
     Ok(pr_curve(frames, &match_frames(frames, iou_threshold)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::records::EgoPose;
+
+    fn at(t: f64, in_junction: bool) -> FrameRecord {
+        FrameRecord { frame: (t * 10.0).round() as u64, t, ego: EgoPose { x: t, y: 0.0, heading: 0.0, in_junction }, actors: vec![], detections: vec![] }
+    }
+
+    #[test]
+    fn time_to_clear_is_the_first_exit_after_being_inside() {
+        let run = |flags: &[bool]| time_to_clear_junction(&flags.iter().enumerate().map(|(i, &j)| at(10.0 + i as f64 * 0.1, j)).collect::<Vec<_>>());
+        assert_eq!(run(&[false, false, true, true, false, true, false]), Some((10.0 + 4.0 * 0.1) - 10.0));
+        assert_eq!(run(&[true, false]), Some((10.0 + 0.1) - 10.0));
+        // Never inside, or never out again: no time.
+        assert_eq!(run(&[false, false, false]), None);
+        assert_eq!(run(&[false, true, true]), None);
+        assert_eq!(run(&[]), None);
+    }
 }

@@ -121,7 +121,7 @@ mod tests {
         FrameRecord {
             frame: index,
             t: index as f64 * 0.1,
-            ego: EgoPose { x: 0.0, y: 0.0, heading: 0.0 },
+            ego: EgoPose { x: 0.0, y: 0.0, heading: 0.0, in_junction: false },
             actors: vec![ActorRecord { id: "veh1".into(), bbox, visible: true, points: 10, in_range: true }],
             detections: vec![
                 DetectionRecord {

@@ -32,7 +32,7 @@ fn frame(index: u64, detections: Vec<DetectionRecord>) -> FrameRecord {
     FrameRecord {
         frame: index,
         t: index as f64 * 0.1,
-        ego: EgoPose { x: 0.0, y: 0.0, heading: 0.0 },
+        ego: EgoPose { x: 0.0, y: 0.0, heading: 0.0, in_junction: false },
         actors: vec![],
         detections,
     }

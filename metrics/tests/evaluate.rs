@@ -65,7 +65,7 @@ fn run() -> Vec<FrameRecord> {
             FrameRecord {
                 frame: 120 + i,
                 t,
-                ego: EgoPose { x: x - 15.0, y: 0.0, heading: 0.0 },
+                ego: EgoPose { x: x - 15.0, y: 0.0, heading: 0.0, in_junction: false },
                 actors: vec![
                     ActorRecord { id: "v".into(), bbox: car(x, 0.0), visible: true, points: 40, in_range: true },
                     ActorRecord { id: "p".into(), bbox: car(20.0, 6.0), visible: false, points: 0, in_range: true },

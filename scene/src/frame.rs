@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::actor::{ActorState, EgoState};
+use crate::pose::Point2;
 
 /// Simulated seconds between frames.
 pub const FRAME_DT_S: f64 = 0.1;
@@ -81,4 +82,15 @@ pub struct EgoCommand {
     /// Speed to hold during the next step, metres per second; `None` hands control back to the simulator's
     /// own driver model. Route following stays the simulator's.
     pub target_speed_mps: Option<f64>,
+}
+
+/// The centreline the ego's route will take from the start of the lane it is on: lanes and the junction
+/// connectors between them, in driving order, world frame. `speed_limits_mps[i]` holds on the segment from
+/// `points[i]` to `points[i + 1]` (one entry per point; the last repeats the one before).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RoutePath {
+    /// Polyline vertices, metres.
+    pub points: Vec<Point2>,
+    /// Speed limit from each vertex on, metres per second.
+    pub speed_limits_mps: Vec<f64>,
 }

@@ -15,7 +15,7 @@ mod pose;
 
 pub use actor::{ActorClass, ActorState, EgoState, OrientedBox};
 pub use iou::{intersection_area, rotated_iou};
-pub use frame::{EgoCommand, SceneFrame, SignalColor, SignalState, FRAME_DT_S};
+pub use frame::{EgoCommand, RoutePath, SceneFrame, SignalColor, SignalState, FRAME_DT_S};
 pub use map::{
     Boundary, BoundaryKind, Connection, Crossing, Junction, JunctionKind, Lane, LaneKind,
     MapElements, RightOfWay, StopControl, StopLine, TurnDirection,

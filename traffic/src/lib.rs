@@ -15,7 +15,7 @@ pub mod scenario;
 mod sumo;
 pub mod trace;
 
-use scene::{EgoCommand, MapElements, SceneFrame};
+use scene::{EgoCommand, MapElements, RoutePath, SceneFrame};
 
 pub use error::TrafficError;
 pub use highway_env::HighwayEnvSim;
@@ -32,6 +32,25 @@ pub trait TrafficSim {
     /// Applies `cmd` to the ego, advances one step and returns the new frame; `None` once the run is over
     /// (its duration reached, the ego gone, or the episode ended).
     fn next_frame(&mut self, cmd: &EgoCommand) -> Result<Option<SceneFrame>, TrafficError>;
+
+    /// Hands the ego's speed to the caller for the rest of the run: the simulator keeps its acceleration and
+    /// braking limits (and stops it at red lights) but no longer slows it for leaders or right of way, so a
+    /// commanded speed is the only thing keeping it out of trouble. Route following stays the simulator's.
+    fn take_ego_control(&mut self) -> Result<(), TrafficError> {
+        Err(TrafficError::Simulation("this backend cannot hand the ego's speed over (`--ego yield` needs a SUMO scenario)".into()))
+    }
+
+    /// The centreline of the ego's route from the start of its current lane (see [`RoutePath`]).
+    fn ego_path(&mut self) -> Result<RoutePath, TrafficError> {
+        Err(TrafficError::Simulation("this backend does not report the ego's route (`--ego yield` needs a SUMO scenario)".into()))
+    }
+
+    /// Simulates `steps` frames ahead with the ego holding `ego_speed_mps`, returns them and puts the
+    /// simulation back where it was (the privileged look-ahead of the closed-loop oracle). Frames stop early
+    /// when the ego leaves.
+    fn rollout(&mut self, _steps: usize, _ego_speed_mps: f64) -> Result<Vec<SceneFrame>, TrafficError> {
+        Err(TrafficError::Simulation("this backend cannot look ahead (the closed-loop oracle needs a SUMO scenario)".into()))
+    }
 }
 
 /// Opens the scenario's simulator with `seed`, warmed up: the next frame is frame 0.

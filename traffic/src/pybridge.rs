@@ -176,6 +176,55 @@ impl LibSumo {
         Python::attach(|py| self.set_speed.bind(py).call1((id, speed_mps)).map(drop)).map_err(py_err("libsumo"))
     }
 
+    /// `vehicle.setSpeedMode(id, mode)` (SUMO's bit set of the checks its driver model applies to a commanded
+    /// speed).
+    pub fn set_speed_mode(&self, id: &str, mode: i32) -> Result<(), TrafficError> {
+        Python::attach(|py| self.module.bind(py).getattr("vehicle")?.call_method1("setSpeedMode", (id, mode)).map(drop)).map_err(py_err("libsumo"))
+    }
+
+    /// The lane a vehicle is on and the lanes its route takes from there: `getLaneID`, then per
+    /// `getNextLinks` entry its internal (via) lane, when there is one, and the lane it leads to.
+    pub fn route_lanes(&self, id: &str) -> Result<Vec<String>, TrafficError> {
+        Python::attach(|py| -> PyResult<Vec<String>> {
+            let v = self.module.bind(py).getattr("vehicle")?;
+            let mut out: Vec<String> = vec![v.call_method1("getLaneID", (id,))?.extract()?];
+            for link in v.call_method1("getNextLinks", (id,))?.try_iter()? {
+                let link = link?;
+                let succ: String = link.get_item(0)?.extract()?;
+                let via: String = link.get_item(4)?.extract()?;
+                out.extend([via, succ].into_iter().filter(|l| !l.is_empty()));
+            }
+            Ok(out)
+        })
+        .map_err(py_err("libsumo"))
+    }
+
+    /// Metres the vehicle still drives before it arrives: `getDrivingDistance` to the end of the first lane of
+    /// its route's last edge.
+    pub fn remaining_route_m(&self, id: &str) -> Result<f64, TrafficError> {
+        Python::attach(|py| -> PyResult<f64> {
+            let m = self.module.bind(py);
+            let v = m.getattr("vehicle")?;
+            let route: Vec<String> = v.call_method1("getRoute", (id,))?.extract()?;
+            let Some(last) = route.last() else { return Ok(0.0) };
+            let length: f64 = m.getattr("lane")?.call_method1("getLength", (format!("{last}_0"),))?.extract()?;
+            v.call_method1("getDrivingDistance", (id, last, length))?.extract()
+        })
+        .map_err(py_err("libsumo"))
+    }
+
+    /// `simulation.saveState(path)`.
+    pub fn save_state(&self, path: &std::path::Path) -> Result<(), TrafficError> {
+        let path = path.to_string_lossy().into_owned();
+        Python::attach(|py| self.module.bind(py).getattr("simulation")?.call_method1("saveState", (path,)).map(drop)).map_err(py_err("libsumo"))
+    }
+
+    /// `simulation.loadState(path)`.
+    pub fn load_state(&self, path: &std::path::Path) -> Result<(), TrafficError> {
+        let path = path.to_string_lossy().into_owned();
+        Python::attach(|py| self.module.bind(py).getattr("simulation")?.call_method1("loadState", (path,)).map(drop)).map_err(py_err("libsumo"))
+    }
+
     /// Runs a Python snippet with `libsumo` in its globals and returns the pair of numbers it leaves in
     /// `result` (the benchmark's pure-Python peer).
     pub fn run_python(&self, code: &str) -> Result<(f64, f64), TrafficError> {

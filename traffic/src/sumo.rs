@@ -1,7 +1,10 @@
 //! The SUMO backend: a scenario's `.sumocfg` run in-process through libsumo, every road user converted
 //! from SUMO's front-bumper position and navigational angle to a box centre and a math heading.
 
-use scene::{ActorClass, ActorState, EgoCommand, EgoState, MapElements, OrientedBox, SceneFrame, SignalColor, SignalState, wrap_angle};
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use scene::{ActorClass, ActorState, EgoCommand, EgoState, MapElements, OrientedBox, RoutePath, SceneFrame, SignalColor, SignalState, wrap_angle};
 
 use crate::error::TrafficError;
 use crate::map::read_sumo_net;
@@ -11,6 +14,11 @@ use crate::pyenv::init_python;
 use crate::scenario::ScenarioSpec;
 use crate::{TrafficSim, warmup_steps};
 
+
+/// SUMO's speed mode for an ego whose speed the caller commands (`take_ego_control`): bits 1, 2 (keep the
+/// vType's acceleration and deceleration limits), 4 (brake for red lights) and 5 (disregard right of way inside
+/// junctions); bits 0 (safe speed behind a leader) and 3 (right of way at junctions) cleared.
+const EGO_SPEED_MODE: i32 = 0b11_0110;
 
 /// How long an auto-selected ego may take to appear, seconds.
 const AUTO_EGO_WAIT_S: f64 = 600.0;
@@ -41,6 +49,12 @@ pub struct SumoSim {
     tls: Vec<(String, TlsLinks)>,
     raw: Vec<SumoRaw>,
     speed_commanded: bool,
+    /// Map lanes by SUMO lane id.
+    lanes: HashMap<String, usize>,
+    /// Whether the caller commands the ego's speed (`take_ego_control`).
+    ego_controlled: bool,
+    /// Where `rollout` saves the state to come back to.
+    state_file: PathBuf,
 }
 
 impl SumoSim {
@@ -60,7 +74,6 @@ impl SumoSim {
         let tls = sim.tls_links()?;
         Ok(Self {
             sim,
-            map,
             scenario: spec.name.clone(),
             ego: spec.ego.id.clone(),
             frame: 0,
@@ -68,6 +81,10 @@ impl SumoSim {
             tls,
             raw: Vec::new(),
             speed_commanded: false,
+            lanes: map.lanes.iter().enumerate().map(|(i, l)| (l.id.clone(), i)).collect(),
+            map,
+            ego_controlled: false,
+            state_file: std::env::temp_dir().join(format!("interplay-sumo-state-{}.xml", std::process::id())),
         })
     }
 
@@ -96,7 +113,7 @@ impl SumoSim {
             }
             let t = self.sim.time()?;
             if t > AUTO_EGO_WAIT_S {
-                return Err(TrafficError::Simulation(format!("no vehicle appeared within {AUTO_EGO_WAIT_S} s: nothing to mount the sensor on (pass --ego ID)")));
+                return Err(TrafficError::Simulation(format!("no vehicle appeared within {AUTO_EGO_WAIT_S} s: nothing to mount the sensor on (pass --ego-id ID)")));
             }
             self.sim.step()?;
         }
@@ -148,6 +165,70 @@ impl TrafficSim for SumoSim {
         self.apply(cmd)?;
         self.sim.step()?;
         self.read_frame()
+    }
+
+    fn take_ego_control(&mut self) -> Result<(), TrafficError> {
+        let ego = self.ego.clone().ok_or_else(|| TrafficError::Simulation("no ego to control yet".into()))?;
+        self.sim.set_speed_mode(&ego, EGO_SPEED_MODE)?;
+        self.ego_controlled = true;
+        Ok(())
+    }
+
+    fn ego_path(&mut self) -> Result<RoutePath, TrafficError> {
+        let ego = self.ego.clone().ok_or_else(|| TrafficError::Simulation("no ego yet".into()))?;
+        let mut path = RoutePath::default();
+        for id in self.sim.route_lanes(&ego)? {
+            // Lanes the map does not hold (none expected: every lane and connector is read) are skipped; the
+            // path then joins its neighbours with a straight segment.
+            let Some(&i) = self.lanes.get(&id) else { continue };
+            let lane = &self.map.lanes[i];
+            for p in &lane.centerline {
+                if path.points.last().is_some_and(|q: &[f64; 2]| (q[0] - p[0]).hypot(q[1] - p[1]) < 1e-6) {
+                    continue;
+                }
+                path.points.push(*p);
+                path.speed_limits_mps.push(lane.speed_limit_mps);
+            }
+        }
+        Ok(path)
+    }
+
+    fn rollout(&mut self, steps: usize, ego_speed_mps: f64) -> Result<Vec<SceneFrame>, TrafficError> {
+        let ego = self.ego.clone().ok_or_else(|| TrafficError::Simulation("no ego yet".into()))?;
+        if !(ego_speed_mps.is_finite() && ego_speed_mps >= 0.0) {
+            return Err(TrafficError::Simulation(format!("rollout ego speed must be finite and >= 0, got {ego_speed_mps}")));
+        }
+        // SUMO puts a vehicle that arrived inside the look-ahead back at its departure when the saved state is
+        // loaded (measured: the ego reappeared at its start): the look-ahead stops short of the ego's arrival.
+        let remaining = self.sim.remaining_route_m(&ego)?;
+        let steps = if ego_speed_mps > 0.0 { steps.min(((remaining - 1.0).max(0.0) / (ego_speed_mps * scene::FRAME_DT_S)) as usize) } else { steps };
+        if steps == 0 {
+            return Ok(Vec::new());
+        }
+        self.sim.save_state(&self.state_file)?;
+        let frame = self.frame;
+        let mut out = Vec::with_capacity(steps);
+        let mut result = Ok(());
+        for _ in 0..steps {
+            let step = self.sim.set_speed(&ego, ego_speed_mps).and_then(|()| self.sim.step()).and_then(|()| self.read_frame());
+            match step {
+                Ok(Some(f)) => out.push(f),
+                Ok(None) => break,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        // Back to where the look-ahead started, whatever happened in it.
+        self.sim.load_state(&self.state_file)?;
+        let _ = std::fs::remove_file(&self.state_file);
+        self.frame = frame;
+        self.speed_commanded = true; // the next command (or the hand-back) is applied afresh
+        if self.ego_controlled {
+            self.sim.set_speed_mode(&ego, EGO_SPEED_MODE)?;
+        }
+        result.map(|()| out)
     }
 }
 
