@@ -1,6 +1,6 @@
 //! `harness scenario --ego yield`: the forecast-aware ego on real SUMO. With the oracle's look-ahead it stops for
 //! the oncoming traffic of an unprotected left turn, waits, turns and clears the junction without touching
-//! anyone; `harness eval` reproduces its metrics; a backend that cannot hand the ego over is refused in words.
+//! anyone; `harness eval` reproduces its metrics; highway-env's ego is handed over the same way.
 
 use std::fs;
 
@@ -44,12 +44,14 @@ fn the_oracle_ego_yields_at_the_unprotected_left_and_clears_it_safely() {
 }
 
 #[test]
-fn a_yield_ego_needs_a_backend_that_hands_it_over() {
+fn a_yield_ego_drives_highway_env_too() {
     let dir = scratch("ego_yield_hwenv");
     let r = dir.to_str().expect("utf-8");
-    let out = harness(&["scenario", "hwenv_highway", "--predictor", "const-velocity", "--ego", "yield", "--frames", "20", "--results", r, "--run-id", "y"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("needs a SUMO scenario"), "{stderr}");
-    assert!(!dir.join("hwenv_highway").join("y").join("metrics.json").exists(), "nothing that looks finished");
+    ok(harness(&["scenario", "hwenv_intersection", "--predictor", "const-velocity", "--ego", "yield", "--frames", "50", "--results", r, "--run-id", "y", "--pictures", "0"]), "hwenv --ego yield");
+    let run = dir.join("hwenv_intersection").join("y");
+    let run_json: serde_json::Value = serde_json::from_slice(&fs::read(run.join("run.json")).expect("run.json")).expect("JSON");
+    assert_eq!((run_json["ego"].as_str(), run_json["frames"].as_u64()), (Some("yield"), Some(50)));
+    let m: serde_json::Value = serde_json::from_slice(&fs::read(run.join("metrics.json")).expect("metrics.json")).expect("JSON");
+    assert_eq!(m["ego"]["collisions"], 0, "{m}");
+    assert!(m["ego"]["progress_m"].as_f64().expect("progress") > 10.0, "{m}");
 }

@@ -108,9 +108,6 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         // Refuse a missing or broken checkpoint before anything is simulated or written.
         spagnn::checkpoint::load_config(dir).with_context(|| format!("predictor {}: no usable checkpoint at {} (train one with `harness train --out {}`)", serde_plain(&a.predictor), dir.display(), dir.display()))?;
     }
-    if a.ego == EgoPolicy::Yield && spec.backend != traffic::Backend::Sumo {
-        anyhow::bail!("--ego yield needs a SUMO scenario: {} runs on highway-env, whose ego this harness can neither hand over nor look ahead with", spec.name);
-    }
     let mut sim = traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?;
     let mut model = match &checkpoint {
         Some(dir) => {

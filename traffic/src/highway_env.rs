@@ -2,7 +2,7 @@
 //! their y-down frame into our y-up one (done in `highway_env_session.py`), with stable ids and the
 //! analytic lanes sampled into the HD map.
 
-use scene::{ActorClass, ActorState, Boundary, BoundaryKind, EgoCommand, EgoState, Lane, LaneKind, MapElements, OrientedBox, SceneFrame};
+use scene::{ActorClass, ActorState, Boundary, BoundaryKind, EgoCommand, EgoState, Lane, LaneKind, MapElements, OrientedBox, RoutePath, SceneFrame};
 
 use crate::error::TrafficError;
 use crate::pybridge::{HighwayLane, HighwayRaw, HighwaySession};
@@ -65,6 +65,35 @@ impl TrafficSim for HighwayEnvSim {
         self.ended = self.session.step(cmd.target_speed_mps)?;
         self.steps += 1;
         let (_, vehicles) = self.session.read()?;
+        let frame = frame_of(self.frame, self.steps, &vehicles)?;
+        self.frame += 1;
+        Ok(Some(frame))
+    }
+
+    fn take_ego_control(&mut self) -> Result<(), TrafficError> {
+        self.session.take_ego_control()
+    }
+
+    fn ego_path(&mut self) -> Result<RoutePath, TrafficError> {
+        let (points, speed_limits_mps) = self.session.ego_path(PATH_AHEAD_M)?;
+        Ok(RoutePath { points, speed_limits_mps })
+    }
+
+    fn rollout(&mut self, steps: usize, ego_speed_mps: f64) -> Result<Vec<SceneFrame>, TrafficError> {
+        if !(ego_speed_mps.is_finite() && ego_speed_mps >= 0.0) {
+            return Err(TrafficError::Simulation(format!("rollout ego speed must be finite and >= 0, got {ego_speed_mps}")));
+        }
+        let frames = self.session.rollout(steps, ego_speed_mps)?;
+        frames.iter().enumerate().map(|(i, vehicles)| frame_of(self.frame + i as u64, self.steps + 1 + i as u64, vehicles)).collect()
+    }
+}
+
+/// How far ahead the ego's route centreline is sampled, metres (3 s at 30 m/s plus a full stop).
+const PATH_AHEAD_M: f64 = 200.0;
+
+/// A frame from the env's vehicles after `steps` steps.
+fn frame_of(frame: u64, steps: u64, vehicles: &[HighwayRaw]) -> Result<SceneFrame, TrafficError> {
+    {
         let ego_raw = vehicles.iter().find(|v| v.is_ego).ok_or_else(|| TrafficError::Simulation("highway-env: the ego vehicle is gone".into()))?;
         let b = to_state(ego_raw);
         let ego = EgoState { id: ego_raw.id.clone(), x: b.x, y: b.y, heading: b.heading, speed: ego_raw.speed, length: b.length, width: b.width, height: b.height };
@@ -80,10 +109,8 @@ impl TrafficSim for HighwayEnvSim {
             .collect();
         actors.sort_by(|a, b| a.id.cmp(&b.id));
         // The env's clock accumulates 1/f steps in floating point; count steps instead (exact tenths).
-        let t = self.steps as f64 / 10.0;
-        let frame = SceneFrame { frame: self.frame, t, ego, actors, signals: vec![] };
-        self.frame += 1;
-        Ok(Some(frame))
+        let t = steps as f64 / 10.0;
+        Ok(SceneFrame { frame, t, ego, actors, signals: vec![] })
     }
 }
 

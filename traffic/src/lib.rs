@@ -37,19 +37,19 @@ pub trait TrafficSim {
     /// braking limits (and stops it at red lights) but no longer slows it for leaders or right of way, so a
     /// commanded speed is the only thing keeping it out of trouble. Route following stays the simulator's.
     fn take_ego_control(&mut self) -> Result<(), TrafficError> {
-        Err(TrafficError::Simulation("this backend cannot hand the ego's speed over (`--ego yield` needs a SUMO scenario)".into()))
+        Err(TrafficError::Simulation("this backend cannot hand the ego's speed over (`--ego yield` needs a live simulator: SUMO or highway-env)".into()))
     }
 
     /// The centreline of the ego's route from the start of its current lane (see [`RoutePath`]).
     fn ego_path(&mut self) -> Result<RoutePath, TrafficError> {
-        Err(TrafficError::Simulation("this backend does not report the ego's route (`--ego yield` needs a SUMO scenario)".into()))
+        Err(TrafficError::Simulation("this backend does not report the ego's route (`--ego yield` needs a live simulator: SUMO or highway-env)".into()))
     }
 
     /// Simulates `steps` frames ahead with the ego holding `ego_speed_mps`, returns them and puts the
-    /// simulation back where it was (the privileged look-ahead of the closed-loop oracle). Frames stop early
-    /// when the ego leaves.
+    /// simulation back where it was (the privileged look-ahead of the closed-loop oracle: SUMO saves and
+    /// reloads its state, highway-env steps a deep copy of the env). Frames stop early when the ego leaves.
     fn rollout(&mut self, _steps: usize, _ego_speed_mps: f64) -> Result<Vec<SceneFrame>, TrafficError> {
-        Err(TrafficError::Simulation("this backend cannot look ahead (the closed-loop oracle needs a SUMO scenario)".into()))
+        Err(TrafficError::Simulation("this backend cannot look ahead (the closed-loop oracle needs a live simulator: SUMO or highway-env)".into()))
     }
 }
 

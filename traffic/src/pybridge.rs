@@ -277,6 +277,10 @@ pub(crate) struct HighwayLane {
 /// One row of `Session.read()`: id, x, y, heading, speed, length, width, class name, is-ego.
 type HighwayRow = (String, f64, f64, f64, f64, f64, f64, String, bool);
 
+fn raw_of((id, x, y, heading, speed, length, width, kind, is_ego): HighwayRow) -> HighwayRaw {
+    HighwayRaw { id, x, y, heading, speed, length, width, kind, is_ego }
+}
+
 /// A running highway-env environment at 10 Hz.
 pub(crate) struct HighwaySession {
     session: Py<PyAny>,
@@ -303,11 +307,28 @@ impl HighwaySession {
     pub fn read(&self) -> Result<(f64, Vec<HighwayRaw>), TrafficError> {
         Python::attach(|py| -> PyResult<_> {
             let (t, rows): (f64, Vec<HighwayRow>) = self.session.bind(py).call_method0("read")?.extract()?;
-            let vehicles = rows
-                .into_iter()
-                .map(|(id, x, y, heading, speed, length, width, kind, is_ego)| HighwayRaw { id, x, y, heading, speed, length, width, kind, is_ego })
-                .collect();
+            let vehicles = rows.into_iter().map(raw_of).collect();
             Ok((t, vehicles))
+        })
+        .map_err(py_err("highway-env"))
+    }
+
+    /// Hands the ego's speed to the caller (`Session.take_ego_control`).
+    pub fn take_ego_control(&self) -> Result<(), TrafficError> {
+        Python::attach(|py| self.session.bind(py).call_method0("take_ego_control").map(drop)).map_err(py_err("highway-env"))
+    }
+
+    /// The ego's route centreline, y-up, and the speed limit at each vertex (`Session.ego_path`).
+    pub fn ego_path(&self, ahead_m: f64) -> Result<(Vec<[f64; 2]>, Vec<f64>), TrafficError> {
+        Python::attach(|py| self.session.bind(py).call_method1("ego_path", (ahead_m,))?.extract()).map_err(py_err("highway-env"))
+    }
+
+    /// Every vehicle at each of `steps` steps of a copy of the env, the ego holding `ego_speed_mps`
+    /// (`Session.rollout`); the env itself is untouched.
+    pub fn rollout(&self, steps: usize, ego_speed_mps: f64) -> Result<Vec<Vec<HighwayRaw>>, TrafficError> {
+        Python::attach(|py| -> PyResult<_> {
+            let frames: Vec<Vec<HighwayRow>> = self.session.bind(py).call_method1("rollout", (steps, ego_speed_mps))?.extract()?;
+            Ok(frames.into_iter().map(|rows| rows.into_iter().map(raw_of).collect()).collect())
         })
         .map_err(py_err("highway-env"))
     }
