@@ -74,8 +74,8 @@ struct Side {
     train_ms: f64,
 }
 
-fn ours(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize) -> Side {
-    let device = Device::flex();
+fn ours(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize, device: &Device) -> Side {
+    let device = device.clone();
     let s = sample(cfg, actors);
     let boxes: Vec<BevBox> = s.actors.iter().map(|a| a.bbox).collect();
     device.seed(0);
@@ -127,7 +127,8 @@ fn peer(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize) -> Resul
 }
 
 /// `harness bench model`.
-pub fn bench_model(presets: &[String], variant: &str, actors: usize, warmup: usize, iters: usize, no_peer: bool) -> Result<()> {
+pub fn bench_model(presets: &[String], variant: &str, actors: usize, warmup: usize, iters: usize, no_peer: bool, backend: Option<&str>) -> Result<()> {
+    let (compute, device) = crate::model_io::compute(backend)?;
     let grid = BevGrid::cpu();
     let input = input_config(&grid, sensor_sim::MAP_CHANNELS.len());
     let variant = Variant::parse(variant).with_context(|| format!("--variant {variant}: unknown"))?;
@@ -135,8 +136,8 @@ pub fn bench_model(presets: &[String], variant: &str, actors: usize, warmup: usi
     for p in presets {
         let mut cfg = SpagnnConfig::preset(p, input.clone())?;
         cfg.variant = variant;
-        let o = ours(&cfg, actors, warmup, iters);
-        println!("  {p:<6} burn flex    params {:>10}  forward {:>8.1} ms  train step {:>8.1} ms", o.params, o.forward_ms, o.train_ms);
+        let o = ours(&cfg, actors, warmup, iters, &device);
+        println!("  {p:<6} burn {:<8} params {:>10}  forward {:>8.1} ms  train step {:>8.1} ms", compute.name(), o.params, o.forward_ms, o.train_ms);
         if no_peer {
             continue;
         }

@@ -61,6 +61,9 @@ enum BenchWhat {
         /// Skip the PyTorch side.
         #[arg(long)]
         no_peer: bool,
+        /// Our side's compute backend (flex; libtorch, cuda, wgpu in builds with those features).
+        #[arg(long)]
+        backend: Option<String>,
     },
 }
 
@@ -69,7 +72,7 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
     match &a.what {
         BenchWhat::Traffic { scenario, seed, steps, repeat } => bench_traffic(scenario, *seed, *steps, *repeat),
         BenchWhat::Lidar { profile, repeat, seed } => crate::bench_lidar::bench_lidar(profile, *repeat, *seed),
-        BenchWhat::Model { preset, variant, actors, warmup, iters, no_peer } => crate::bench_model::bench_model(preset, variant, *actors, *warmup, *iters, *no_peer),
+        BenchWhat::Model { preset, variant, actors, warmup, iters, no_peer, backend } => crate::bench_model::bench_model(preset, variant, *actors, *warmup, *iters, *no_peer, backend.as_deref()),
     }
 }
 

@@ -47,6 +47,10 @@ pub struct ScenarioArgs {
     /// Frames to score (default: the scenario's whole duration).
     #[arg(long)]
     frames: Option<u64>,
+    /// The model's compute backend: flex (default, or `INTERPLAY_BACKEND`); libtorch, cuda, wgpu in builds
+    /// with those features.
+    #[arg(long)]
+    backend: Option<String>,
     /// Who drives the ego: SUMO's driver model, or the forecast-aware planner that yields to the predictor's
     /// forecasts (SUMO scenarios).
     #[arg(long, value_enum, default_value_t = EgoPolicy::Sumo)]
@@ -108,10 +112,11 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         // Refuse a missing or broken checkpoint before anything is simulated or written.
         spagnn::checkpoint::load_config(dir).with_context(|| format!("predictor {}: no usable checkpoint at {} (train one with `harness train --out {}`)", serde_plain(&a.predictor), dir.display(), dir.display()))?;
     }
+    let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
     let mut sim = traffic::open(&spec, seed).with_context(|| format!("opening scenario {} with seed {seed}", spec.name))?;
     let mut model = match &checkpoint {
         Some(dir) => {
-            let p = ModelPredictor::load(dir, sim.map(), mount)?;
+            let p = ModelPredictor::load(dir, sim.map(), mount, device.clone())?;
             if Some(p.config.variant) != a.predictor.variant() {
                 anyhow::bail!("--predictor {} but the checkpoint {} is variant {}", serde_plain(&a.predictor), dir.display(), p.config.variant.name());
             }
@@ -251,7 +256,7 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         "scenario": spec.name, "scenario_dir": spec.dir, "seed": seed, "predictor": a.predictor,
         "checkpoint": model.as_ref().map(|m| serde_json::json!({"dir": m.dir, "sha256": m.sha256, "preset": m.config.preset, "variant": m.config.variant.name()})),
         "grid": model.as_ref().map(|m| m.config.input.clone()),
-        "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": a.ego,
+        "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": a.ego, "backend": model.as_ref().map(|_| compute.name()),
         "crate_version": env!("CARGO_PKG_VERSION"), "git_commit": git_commit(),
     });
     let dir = writer.finish(&run, &report)?;

@@ -34,6 +34,10 @@ pub struct TrainArgs {
     /// Model preset: paper, cpu or tiny.
     #[arg(long, default_value = "cpu")]
     preset: String,
+    /// Compute backend: flex (default, or `INTERPLAY_BACKEND`); libtorch, cuda, wgpu in builds with those
+    /// features.
+    #[arg(long)]
+    backend: Option<String>,
     /// Second-stage variant: mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn.
     #[arg(long, default_value = "spagnn")]
     variant: String,
@@ -202,7 +206,8 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false)),
     };
     let manifest_sha = file_sha256(&a.data.join("manifest.json"))?;
-    let device = spagnn::Device::flex();
+    let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
+    eprintln!("training on the {compute} backend");
     let command = std::iter::once("harness".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let has_checkpoint = a.out.join(spagnn::checkpoint::STATE_FILE).is_file();
     let mut trainer = if a.resume && has_checkpoint {

@@ -3,6 +3,16 @@
 //! read from a training set through sensor_sim's reader, and detections moved from the LiDAR frame to the
 //! world frame as `frames.jsonl` records.
 
+/// The model's compute backend: `--backend NAME` when given, else `INTERPLAY_BACKEND`, else `flex`.
+pub fn compute(flag: Option<&str>) -> anyhow::Result<(spagnn::Compute, spagnn::Device)> {
+    let c = match flag {
+        Some(name) => name.parse::<spagnn::Compute>().map_err(|e| anyhow::anyhow!("--backend: {e}"))?,
+        None => spagnn::Compute::from_env().map_err(anyhow::Error::msg)?,
+    };
+    let device = c.device().map_err(anyhow::Error::msg)?;
+    Ok((c, device))
+}
+
 use std::collections::HashMap;
 use std::path::Path;
 

@@ -49,8 +49,7 @@ pub struct ModelPredictor {
 impl ModelPredictor {
     /// Loads the checkpoint in `dir` for a map and a LiDAR mount. Its grid is `dir/grid.json` (written by
     /// `harness train`), else the cpu grid; the model must have been built for it.
-    pub fn load(dir: &Path, map: &MapElements, mount: EgoFromLidar) -> Result<Self> {
-        let device = Device::flex();
+    pub fn load(dir: &Path, map: &MapElements, mount: EgoFromLidar, device: Device) -> Result<Self> {
         let loaded = spagnn::checkpoint::load(dir, &device, false).with_context(|| format!("loading the model checkpoint {}", dir.display()))?;
         let grid_path = dir.join(GRID_FILE);
         let grid: BevGrid = if grid_path.is_file() {

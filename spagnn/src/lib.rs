@@ -10,9 +10,11 @@
 //! - [`loss`]: the trajectory negative log-likelihood (bivariate Gaussian + Von Mises) with a stable log I0.
 //! - [`model`]: the whole model, its multi-task loss with scheduled sampling, inference.
 //! - [`train`], [`checkpoint`]: one Adam iteration at a time; checkpoint folders.
+//! - [`compute`]: the burn backend the model runs on (`flex`; `libtorch`, `cuda`, `wgpu` behind features).
 
 pub mod backbone;
 pub mod checkpoint;
+pub mod compute;
 pub mod config;
 pub mod detect;
 pub mod loss;
@@ -26,3 +28,4 @@ pub use config::{InputConfig, SpagnnConfig, Variant};
 pub use detect::{BevBox, Detection};
 pub use model::{ActorTarget, DetectionForecast, ForecastStep, SampleInput, Spagnn, TrainSample};
 pub use burn::tensor::Device;
+pub use compute::Compute;

@@ -1,0 +1,109 @@
+//! Where the model computes: one name per burn backend, chosen at run time (`--backend`, or
+//! `INTERPLAY_BACKEND`), each but `flex` present only when the build has its cargo feature.
+//!
+//! - `flex` (default): burn's pure-Rust CPU backend; no system dependency. Bit-identical run to run.
+//! - `libtorch` (feature `tch`): libtorch's CPU kernels (oneDNN / MKL GEMMs) through burn's `tch` backend.
+//!   Needs a PyTorch whose C++ API burn's torch-sys 0.22 compiles against (PyTorch 2.9): build with
+//!   `LIBTORCH_USE_PYTORCH=1` and that Python first on `PATH` (see the README).
+//! - `cuda` (feature `cuda`) and `wgpu` (feature `wgpu`): the first GPU, through CubeCL. Their scatter
+//!   kernels accumulate with atomics, so GPU training is not bit-reproducible.
+//!
+//! The same weights give the same detections on every backend up to float rounding; bit-exact
+//! determinism is promised on `flex` only.
+
+use std::fmt;
+use std::str::FromStr;
+
+use burn::tensor::Device;
+
+/// A compute backend by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Compute {
+    /// burn-flex, pure Rust, CPU.
+    Flex,
+    /// libtorch CPU through burn-tch (feature `tch`).
+    LibTorch,
+    /// CUDA GPU 0 through CubeCL (feature `cuda`).
+    Cuda,
+    /// The default wgpu adapter through CubeCL (feature `wgpu`).
+    Wgpu,
+}
+
+impl Compute {
+    /// Every name, compiled in or not.
+    pub const NAMES: [&'static str; 4] = ["flex", "libtorch", "cuda", "wgpu"];
+
+    /// The name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Flex => "flex",
+            Self::LibTorch => "libtorch",
+            Self::Cuda => "cuda",
+            Self::Wgpu => "wgpu",
+        }
+    }
+
+    /// `INTERPLAY_BACKEND`, else `flex`.
+    pub fn from_env() -> Result<Self, String> {
+        match std::env::var("INTERPLAY_BACKEND") {
+            Ok(v) if !v.is_empty() => v.parse().map_err(|e| format!("INTERPLAY_BACKEND: {e}")),
+            _ => Ok(Self::Flex),
+        }
+    }
+
+    /// The device, or why this build has none of this kind.
+    pub fn device(self) -> Result<Device, String> {
+        let missing = |feature: &str| Err(format!("this build has no `{}` backend: rebuild with `--features {feature}`", self.name()));
+        match self {
+            Self::Flex => Ok(Device::flex()),
+            #[cfg(feature = "tch")]
+            Self::LibTorch => Ok(Device::libtorch()),
+            #[cfg(not(feature = "tch"))]
+            Self::LibTorch => missing("tch"),
+            #[cfg(feature = "cuda")]
+            Self::Cuda => Ok(Device::cuda(0)),
+            #[cfg(not(feature = "cuda"))]
+            Self::Cuda => missing("cuda"),
+            #[cfg(feature = "wgpu")]
+            Self::Wgpu => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+            #[cfg(not(feature = "wgpu"))]
+            Self::Wgpu => missing("wgpu"),
+        }
+    }
+}
+
+impl FromStr for Compute {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "flex" => Ok(Self::Flex),
+            "libtorch" => Ok(Self::LibTorch),
+            "cuda" => Ok(Self::Cuda),
+            "wgpu" => Ok(Self::Wgpu),
+            other => Err(format!("unknown backend '{other}' (one of {})", Self::NAMES.join(", "))),
+        }
+    }
+}
+
+impl fmt::Display for Compute {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_a_missing_backend_says_which_feature() {
+        for n in Compute::NAMES {
+            assert_eq!(n.parse::<Compute>().unwrap().name(), n);
+        }
+        assert!("gpu".parse::<Compute>().unwrap_err().contains("one of flex, libtorch, cuda, wgpu"));
+        assert!(Compute::Flex.device().is_ok());
+        #[cfg(not(feature = "cuda"))]
+        assert!(Compute::Cuda.device().unwrap_err().contains("--features cuda"));
+    }
+}
