@@ -148,6 +148,7 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let mut times = StageTimes::default();
     let mut ended = false;
     let mut command = EgoCommand::default();
+    let mut picture_plans: BTreeMap<usize, (Vec<scene::OrientedBox>, bool)> = BTreeMap::new();
     while (records.len() as u64) < wanted {
         if !ended && frames.len() < records.len() + STEPS + 1 {
             let t0 = Instant::now();
@@ -208,6 +209,9 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
                         let path = sim.ego_path()?;
                         let plan = crate::ego_policy::plan(&f.ego, &path, early.as_deref().unwrap_or_default(), sight_m);
                         command = EgoCommand { target_speed_mps: Some(plan.target_speed_mps) };
+                        if pictures.wants(k) {
+                            picture_plans.insert(k, (plan.boxes, plan.conflict.is_some()));
+                        }
                         times.planner.push(t5.elapsed().as_secs_f64());
                     }
                     early_dets.push(early);
@@ -235,7 +239,8 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         record.ego.in_junction = junctions.iter().any(|j| crate::geometry::point_in_polygon([record.ego.x, record.ego.y], j));
         times.metrics.push(t2.elapsed().as_secs_f64());
         if let Some(pts) = picture_points.remove(&k) {
-            pictures.draw(sim.map(), &frames[k], &record, &pts)?;
+            let plan = picture_plans.remove(&k);
+            pictures.draw(sim.map(), &frames[k], &record, &pts, plan.as_ref().map(|(b, y)| (b.as_slice(), *y)))?;
         }
         writer.write_frame(&record)?;
         records.push(record);
@@ -420,7 +425,7 @@ impl Pictures {
         self.every > 0 && (k as u64).is_multiple_of(self.every)
     }
 
-    fn draw(&mut self, map: &scene::MapElements, frame: &SceneFrame, record: &FrameRecord, points: &[[f64; 2]]) -> Result<()> {
+    fn draw(&mut self, map: &scene::MapElements, frame: &SceneFrame, record: &FrameRecord, points: &[[f64; 2]], ego_plan: Option<(&[scene::OrientedBox], bool)>) -> Result<()> {
         use crate::render::{ForecastEllipse, ForecastOverlay, RenderOptions, render_forecast};
         let detections: Vec<(scene::OrientedBox, Vec<ForecastEllipse>)> = record
             .detections
@@ -430,7 +435,7 @@ impl Pictures {
                 (d.bbox.to_oriented_box(), ellipses)
             })
             .collect();
-        let overlay = ForecastOverlay { points, detections: &detections };
+        let overlay = ForecastOverlay { points, detections: &detections, ego_plan };
         let opts = |px: u32| RenderOptions { width_px: px, height_px: px, metres_per_px: VIEW_M / f64::from(px), show_ids: false, ..RenderOptions::default() };
         let png = render_forecast(map, frame, &opts(PNG_PX), &overlay)?.encode_png().map_err(|e| anyhow::anyhow!("PNG: {e}"))?;
         std::fs::write(self.bev.join(format!("{:06}.png", frame.frame)), png).context("writing a bev picture")?;

@@ -42,7 +42,7 @@ const MARGIN_WIDTH_M: f64 = 0.4;
 const MAX_GROWTH_M: f64 = 2.0;
 
 /// What the planner decided for the next step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     /// Speed commanded for the next step, m/s.
     pub target_speed_mps: f64,
@@ -51,6 +51,8 @@ pub struct Plan {
     /// The first conflict of the most preferred candidate: (seconds ahead, detection index); `None` when the
     /// ego goes as fast as the road allows.
     pub conflict: Option<(f64, usize)>,
+    /// The ego's planned boxes every 0.5 s of the chosen candidate's 3 s (for the pictures).
+    pub boxes: Vec<OrientedBox>,
 }
 
 /// A route centreline with arc lengths.
@@ -172,7 +174,7 @@ fn relevant(ego: &EgoState, d: &DetectionRecord) -> bool {
 pub fn plan(ego: &EgoState, path: &RoutePath, detections: &[DetectionRecord], sight_m: f64) -> Plan {
     if path.points.len() < 2 {
         // No route left to plan along (the ego is about to arrive): hold still rather than guess.
-        return Plan { target_speed_mps: 0.0, acceleration: ACCELERATIONS[ACCELERATIONS.len() - 1], conflict: None };
+        return Plan { target_speed_mps: 0.0, acceleration: ACCELERATIONS[ACCELERATIONS.len() - 1], conflict: None, boxes: Vec::new() };
     }
     let arc = Arc::new(path);
     let s0 = arc.project(ego.x, ego.y);
@@ -183,6 +185,7 @@ pub fn plan(ego: &EgoState, path: &RoutePath, detections: &[DetectionRecord], si
         let (mut s, mut v) = (s0, ego.speed.max(0.0));
         let mut next_speed = None;
         let mut conflict = None;
+        let mut boxes = Vec::new();
         let mut k = 0;
         // The candidate for the horizon, then a full stop.
         while k < STEPS || v > 0.0 {
@@ -193,6 +196,9 @@ pub fn plan(ego: &EgoState, path: &RoutePath, detections: &[DetectionRecord], si
             next_speed.get_or_insert(v);
             let (x, y, heading) = arc.pose(s);
             let planned = OrientedBox { x, y, heading, length: ego.length + MARGIN_LENGTH_M, width: ego.width + MARGIN_WIDTH_M, height: 0.0 };
+            if k <= STEPS && k % 5 == 0 {
+                boxes.push(OrientedBox { length: ego.length, width: ego.width, ..planned });
+            }
             if let Some(&(i, _)) = others.iter().find(|(_, d)| forecast_box(d, k).is_some_and(|f| boxes_overlap(&planned, &f))) {
                 conflict = Some((k as f64 * DT_S, i));
                 break;
@@ -202,11 +208,11 @@ pub fn plan(ego: &EgoState, path: &RoutePath, detections: &[DetectionRecord], si
             first_conflict = conflict;
         }
         if conflict.is_none() {
-            return Plan { target_speed_mps: next_speed.unwrap_or(0.0), acceleration: a, conflict: first_conflict };
+            return Plan { target_speed_mps: next_speed.unwrap_or(0.0), acceleration: a, conflict: first_conflict, boxes };
         }
     }
     let a = ACCELERATIONS[ACCELERATIONS.len() - 1];
-    Plan { target_speed_mps: (ego.speed + a * DT_S).max(0.0), acceleration: a, conflict: first_conflict }
+    Plan { target_speed_mps: (ego.speed + a * DT_S).max(0.0), acceleration: a, conflict: first_conflict, boxes: Vec::new() }
 }
 
 #[cfg(test)]

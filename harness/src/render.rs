@@ -95,6 +95,9 @@ pub struct ForecastOverlay<'a> {
     pub points: &'a [[f64; 2]],
     /// Detection boxes and their forecast ellipses.
     pub detections: &'a [(OrientedBox, Vec<ForecastEllipse>)],
+    /// The forecast-aware ego's planned boxes (`--ego yield`) and whether it is yielding (braking or holding
+    /// back for a forecast).
+    pub ego_plan: Option<(&'a [OrientedBox], bool)>,
 }
 
 /// [`render_scene`] with the run's overlay; returns the pixmap (for PNG or GIF frames).
@@ -121,6 +124,8 @@ const POINT: Rgb = [60, 64, 72];
 const DETECTION: Rgb = [20, 60, 160];
 const FORECAST_START: Rgb = [40, 90, 230];
 const FORECAST_END: Rgb = [235, 60, 180];
+const PLAN_FREE: Rgb = [30, 150, 70];
+const PLAN_YIELDING: Rgb = [235, 130, 20];
 
 /// Ground truth in grey, points, forecast ellipses from blue (now) to pink (3 s), detection outlines, the ego.
 fn draw_forecast_overlay(pixmap: &mut Pixmap, view: &View, frame: &SceneFrame, o: &ForecastOverlay) {
@@ -150,6 +155,20 @@ fn draw_forecast_overlay(pixmap: &mut Pixmap, view: &View, frame: &SceneFrame, o
         b.close();
         if let Some(path) = b.finish() {
             stroke(pixmap, &path, DETECTION, 1.5, None);
+        }
+    }
+    if let Some((boxes, yielding)) = o.ego_plan {
+        let c = if yielding { PLAN_YIELDING } else { PLAN_FREE };
+        for b in boxes {
+            let mut pb = PathBuilder::new();
+            for (i, p) in b.corners().iter().enumerate() {
+                let Some((x, y)) = view.px(*p) else { continue };
+                if i == 0 { pb.move_to(x, y) } else { pb.line_to(x, y) }
+            }
+            pb.close();
+            if let Some(path) = pb.finish() {
+                stroke(pixmap, &path, c, 1.2, None);
+            }
         }
     }
     if let Some(sb) = draw_road_user(pixmap, view, &frame.ego.bbox(), EGO, false)
