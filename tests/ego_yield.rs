@@ -55,3 +55,17 @@ fn a_yield_ego_drives_highway_env_too() {
     assert_eq!(m["ego"]["collisions"], 0, "{m}");
     assert!(m["ego"]["progress_m"].as_f64().expect("progress") > 10.0, "{m}");
 }
+
+/// The closed loop with the look-ahead (SUMO's state saved and reloaded every frame) is as reproducible as
+/// the open one: same scenario, seed and predictor, the same bytes.
+#[test]
+fn yield_runs_are_deterministic() {
+    let dir = scratch("ego_yield_determinism");
+    let r = dir.to_str().expect("utf-8");
+    let frames = |id: &str, scenario: &str, predictor: &str| {
+        ok(harness(&["scenario", scenario, "--seed", "2", "--predictor", predictor, "--ego", "yield", "--frames", "100", "--results", r, "--run-id", id, "--pictures", "0"]), id);
+        fs::read(dir.join(scenario).join(id).join("frames.jsonl")).expect("frames")
+    };
+    assert_eq!(frames("a", "4way_stop", "oracle"), frames("b", "4way_stop", "oracle"));
+    assert_eq!(frames("c", "hwenv_merge", "const-velocity"), frames("d", "hwenv_merge", "const-velocity"));
+}

@@ -56,7 +56,9 @@ impl Compute {
         let missing = |feature: &str| Err(format!("this build has no `{}` backend: rebuild with `--features {feature}`", self.name()));
         match self {
             Self::Flex => Ok(Device::flex()),
+            // burn 0.22 marks burn-tch deprecated; it is still the fastest CPU path measured here.
             #[cfg(feature = "tch")]
+            #[allow(deprecated)]
             Self::LibTorch => Ok(Device::libtorch()),
             #[cfg(not(feature = "tch"))]
             Self::LibTorch => missing("tch"),
