@@ -74,6 +74,17 @@ fn builtin(name: &str) -> Option<Suite> {
             ego: s(&["sumo", "yield"]),
             frames: None,
         }),
+        // The forecast-aware ego across the library (hwenv_highway left out: its oracle's look-ahead steps 50
+        // highway-env vehicles 30 times a frame, about 1 s per frame).
+        "ego" => Some(Suite {
+            name: "ego".into(),
+            scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid", "hwenv_merge", "hwenv_intersection", "hwenv_roundabout"]),
+            seeds: vec![1],
+            predictors: s(&["spagnn", "const-velocity", "oracle"]),
+            lidar: s(&["hdl64"]),
+            ego: s(&["sumo", "yield"]),
+            frames: None,
+        }),
         _ => None,
     }
 }
@@ -133,7 +144,7 @@ pub struct RunRow {
 /// `harness sweep` arguments.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
-    /// `ci`, `benchmark`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, frames).
+    /// `ci`, `benchmark`, `ego`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, ego, frames).
     #[arg(long)]
     suite: String,
     /// This shard only: `K/N` runs those with index % N == K (K from 0).
