@@ -311,7 +311,7 @@ impl StageTimes {
             .map(|i| [&self.traffic, &self.lidar, &self.voxels, &self.map, &self.model, &self.planner, &self.metrics].iter().map(|v| v.get(i).copied().unwrap_or(0.0)).sum::<f64>())
             .collect();
         println!("  stage times per frame (median / mean ms):");
-        for (name, v) in [("traffic", &self.traffic), ("LiDAR", &self.lidar), ("compensation + voxels", &self.voxels), ("map raster", &self.map), ("predictor", &self.model), ("ego planner", &self.planner), ("metrics (records)", &self.metrics)] {
+        for (name, v) in [("traffic", &self.traffic), ("LiDAR", &self.lidar), ("compensation + voxels", &self.voxels), ("map raster", &self.map), ("model (predictor)", &self.model), ("ego planner", &self.planner), ("metrics (records)", &self.metrics)] {
             if !v.is_empty() {
                 println!("    {name:<24} {:>8.2} / {:>8.2}", median(v) * 1e3, v.iter().sum::<f64>() / v.len() as f64 * 1e3);
             }

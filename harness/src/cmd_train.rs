@@ -68,6 +68,13 @@ pub struct TrainArgs {
     /// Adam learning rate per sample (lr = this x batch size; default: the preset's).
     #[arg(long)]
     base_lr: Option<f64>,
+    /// Start from this checkpoint's backbone and header (same preset and input; any variant): the
+    /// ablations on one shared detector.
+    #[arg(long, value_name = "DIR")]
+    init_backbone: Option<PathBuf>,
+    /// Train the second stage only: the backbone and header get no gradient (with --init-backbone).
+    #[arg(long, requires = "init_backbone")]
+    freeze_backbone: bool,
     /// Iterations at which scheduled sampling drops to 0.7 and 0.3 ground-truth boxes, as "A,B".
     #[arg(long)]
     schedule: Option<String>,
@@ -240,8 +247,12 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             let [x, y] = v[..] else { bail!("--schedule {s}: expected two iterations A,B") };
             cfg.train.schedule_iters = [x, y];
         }
+        cfg.train.freeze_backbone = a.freeze_backbone;
         cfg.validate()?;
-        let mut t = Trainer::new(cfg, &device);
+        let mut t = match &a.init_backbone {
+            Some(dir) => Trainer::with_backbone_of(cfg, &device, dir).with_context(|| format!("--init-backbone {}", dir.display()))?,
+            None => Trainer::new(cfg, &device),
+        };
         t.state.command = command.clone();
         t.state.data_manifest_sha256 = manifest_sha.clone();
         t
@@ -297,6 +308,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             )
         });
         trainer.state.validation.push(serde_json::json!({"iteration": trainer.iteration, "report": json}));
+        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
         spagnn::checkpoint::write_atomic(&a.out.join("metrics.json"), &crate::results::to_json(&serde_json::json!({"iteration": trainer.iteration, "validation_frames": val_ids.len(), "report": json}))?)?;
         Ok(())
     };

@@ -152,6 +152,10 @@ pub struct TrainConfig {
     pub grad_clip: Option<f32>,
     /// Seed of initialization, sampling and scheduled sampling.
     pub seed: u64,
+    /// Train the second stage only: the backbone and header (usually another checkpoint's, see
+    /// `Trainer::with_backbone_of`) get no gradient and the detection terms are logged, not optimized.
+    #[serde(default)]
+    pub freeze_backbone: bool,
 }
 
 /// The whole model.
@@ -238,6 +242,7 @@ impl SpagnnConfig {
                 loss_weights: [1.0, 1.0, 1.0],
                 grad_clip: None,
                 seed: 0,
+                freeze_backbone: false,
             },
         }
     }

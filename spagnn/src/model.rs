@@ -96,6 +96,17 @@ pub struct Spagnn {
 }
 
 impl Spagnn {
+    /// This model with `other`'s backbone and header (same preset and input: the variants differ in their
+    /// second stage only).
+    pub fn with_backbone_of(self, other: &Spagnn) -> Self {
+        Self { backbone: other.backbone.clone(), second: self.second }
+    }
+
+    /// This model with its backbone and header excluded from the gradient.
+    pub fn freeze_backbone(self) -> Self {
+        Self { backbone: self.backbone.no_grad(), second: self.second }
+    }
+
     /// A freshly initialized model of `cfg` (seed the device first for reproducible weights).
     pub fn new(cfg: &SpagnnConfig, device: &Device) -> Self {
         Self { backbone: Backbone::new(cfg, device), second: SecondStage::new(cfg, device) }

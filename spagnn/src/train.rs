@@ -71,8 +71,26 @@ impl Trainer {
         let device = device.clone().autodiff();
         device.seed(cfg.train.seed);
         let model = Spagnn::new(&cfg, &device);
+        let model = if cfg.train.freeze_backbone { model.freeze_backbone() } else { model };
         let optim = adam(&cfg);
         Self { config: cfg, model, optim, device, iteration: 0, state: TrainState::default(), fresh_optimizer: true }
+    }
+
+    /// A fresh trainer whose backbone and header are the checkpoint's in `dir` (trained for another variant
+    /// of the same preset and input): the paper's ablations on one shared detector.
+    pub fn with_backbone_of(cfg: SpagnnConfig, device: &Device, dir: &std::path::Path) -> Result<Self, TrainError> {
+        let mut t = Self::new(cfg, device);
+        let loaded = checkpoint::load(dir, &t.device, false)?;
+        let (a, b) = (&loaded.config, &t.config);
+        if a.preset != b.preset || a.input != b.input || a.lidar_stream != b.lidar_stream || a.map_stream != b.map_stream || a.header_width != b.header_width || a.header_layers != b.header_layers {
+            return Err(TrainError::Checkpoint(CheckpointError::Invalid {
+                path: dir.join(checkpoint::CONFIG_FILE),
+                message: format!("its backbone (preset {}) is not this model's (preset {}): the preset, input, streams and header must match", a.preset, b.preset),
+            }));
+        }
+        let model = t.model.with_backbone_of(&loaded.model);
+        t.model = if t.config.train.freeze_backbone { model.freeze_backbone() } else { model };
+        Ok(t)
     }
 
     /// Resumes from a checkpoint (weights, optimizer state when present, iteration, history). A checkpoint
@@ -89,7 +107,8 @@ impl Trainer {
             })?,
             None => optim,
         };
-        Ok(Self { config: loaded.config, model: loaded.model, optim, device, iteration: loaded.state.iteration, state: loaded.state, fresh_optimizer })
+        let model = if loaded.config.train.freeze_backbone { loaded.model.freeze_backbone() } else { loaded.model };
+        Ok(Self { config: loaded.config, model, optim, device, iteration: loaded.state.iteration, state: loaded.state, fresh_optimizer })
     }
 
     /// The autodiff device.
@@ -112,10 +131,14 @@ impl Trainer {
             }
         }
         let total = scalar(&terms.total);
-        let grads = terms.total.backward();
-        let grads = GradientsParams::from_grads(grads, &self.model);
-        let lr = self.config.learning_rate();
-        self.model = self.optim.step(lr, self.model.clone(), grads);
+        // With a frozen backbone a batch without any second-stage target has nothing to learn from: the
+        // iteration is counted, no update made.
+        if terms.total.is_tracked() {
+            let grads = terms.total.backward();
+            let grads = GradientsParams::from_grads(grads, &self.model);
+            let lr = self.config.learning_rate();
+            self.model = self.optim.step(lr, self.model.clone(), grads);
+        }
         self.iteration += 1;
         let point = LossPoint { iteration: self.iteration, cls, reg, nll, total };
         self.state.history.push(point);
@@ -193,6 +216,48 @@ mod tests {
     fn err_text(t: &Trainer, s: &TrainSample) -> String {
         let mut t2 = Trainer { config: t.config.clone(), model: t.model.clone(), optim: adam(&t.config), device: t.device.clone(), iteration: t.iteration, state: TrainState::default(), fresh_optimizer: true };
         t2.step(&[s]).err().map(|e| e.to_string()).unwrap_or_default()
+    }
+
+    #[test]
+    fn a_frozen_shared_backbone_stays_put_while_the_second_stage_learns() {
+        let device = Device::flex();
+        let s = sample(5.0);
+        let mut a = Trainer::new(SpagnnConfig::tiny(input()), &device);
+        a.step(&[&s]).unwrap();
+        let dir = tmp("shared");
+        a.save(&dir).unwrap();
+        let mut cfg = SpagnnConfig::tiny(input());
+        cfg.variant = crate::Variant::Gnn;
+        cfg.train.freeze_backbone = true;
+        let plain = Device::flex();
+        let logits = |m: &Spagnn| {
+            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
+            m.header(l, mp).logits.into_data().convert::<f32>().to_vec::<f32>().unwrap()
+        };
+        let states = |m: &Spagnn| {
+            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
+            m.forecast_states(m.header(l, mp).features, &[s.actors[0].bbox]).into_data().convert::<f32>().to_vec::<f32>().unwrap()
+        };
+        let mut b = Trainer::with_backbone_of(cfg.clone(), &device, &dir).unwrap();
+        let before = logits(&b.inference_model());
+        assert_eq!(before, logits(&a.inference_model()), "the backbone is the checkpoint's");
+        let states_before = states(&b.inference_model());
+        for _ in 0..3 {
+            b.step(&[&s]).unwrap();
+        }
+        assert_eq!(logits(&b.inference_model()), before, "a frozen backbone does not move");
+        assert_ne!(states(&b.inference_model()), states_before, "the second stage learns");
+        // Resumed, it stays frozen.
+        let dir_b = tmp("shared-b");
+        b.save(&dir_b).unwrap();
+        let mut c = Trainer::resume(&dir_b, &device).unwrap();
+        c.step(&[&s]).unwrap();
+        assert_eq!(logits(&c.inference_model()), before, "still frozen after --resume");
+        // Another preset's backbone is refused.
+        let other = SpagnnConfig::preset("cpu", input()).unwrap();
+        assert!(Trainer::with_backbone_of(other, &device, &dir).is_err());
+        let _ = std::fs::remove_dir_all(dir);
+        let _ = std::fs::remove_dir_all(dir_b);
     }
 
     #[test]
