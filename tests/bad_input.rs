@@ -104,3 +104,21 @@ fn replay_of_a_corrupt_trace_names_the_line() {
     assert!(stderr.contains("t.jsonl") && stderr.contains("line 3"), "{stderr}");
     assert!(!png.exists());
 }
+
+/// A model backend this build lacks, or one that does not exist, is refused before anything runs.
+#[test]
+fn missing_or_unknown_model_backend_is_refused_in_words() {
+    let dir = scratch("bad_backend");
+    let r = dir.to_str().expect("utf-8");
+    let mut cases = vec![("tpu", "unknown backend 'tpu' (one of flex, libtorch, cuda, wgpu)")];
+    if !cfg!(feature = "cuda") {
+        cases.push(("cuda", "rebuild with `--features cuda`"));
+    }
+    for (backend, phrase) in cases {
+        let out = harness(&["scenario", "4way_stop", "--frames", "5", "--backend", backend, "--results", r, "--run-id", "x"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{backend}: {stderr}");
+        assert!(stderr.contains(phrase) && !stderr.contains("panicked"), "{backend}: {stderr}");
+        assert!(!dir.join("4way_stop").exists(), "{backend}: nothing written");
+    }
+}
