@@ -281,14 +281,10 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
     let tail = |t: &str| t.lines().rev().take(3).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join(" | ");
     match status {
         Ok(s) if s.success() => {
-            let path = runs_root.join(scenario_name(&key.scenario)).join(key.run_id()).join("metrics.json");
-            match std::fs::read(&path).map_err(anyhow::Error::from).and_then(|b| Ok(serde_json::from_slice::<serde_json::Value>(&b)?)) {
-                Ok(v) => {
-                    let mut metrics = BTreeMap::new();
-                    flatten("", &v, &mut metrics);
-                    RunRow { key: key.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: rss }
-                }
-                Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{}: {e}", path.display())), metrics: BTreeMap::new(), peak_rss_mib: rss },
+            let dir = runs_root.join(scenario_name(&key.scenario)).join(key.run_id());
+            match run_metrics(&dir) {
+                Ok(metrics) => RunRow { key: key.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: rss },
+                Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{}: {e:#}", dir.display())), metrics: BTreeMap::new(), peak_rss_mib: rss },
             }
         }
         Ok(s) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{s}: {}", tail(&err_text))), metrics: BTreeMap::new(), peak_rss_mib: rss },
@@ -302,6 +298,23 @@ fn scenario_name(s: &str) -> String {
         Ok(spec) => spec.name,
         Err(_) => Path::new(s).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_else(|| s.to_string()),
     }
+}
+
+/// Recall of the second operating point of the tables (the paper reports 80 % and 95 %).
+pub const SECOND_RECALL: f64 = 0.95;
+
+/// A finished run's metrics, flattened: its `metrics.json` (at the run's recall, 80 % by default) and, under
+/// `recall_95.`, the same report recomputed from its `frames.jsonl` at [`SECOND_RECALL`].
+fn run_metrics(dir: &Path) -> Result<BTreeMap<String, f64>> {
+    let path = dir.join("metrics.json");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?).with_context(|| path.display().to_string())?;
+    let mut metrics = BTreeMap::new();
+    flatten("", &v, &mut metrics);
+    let frames = crate::results::read_frames(&dir.join("frames.jsonl"))?;
+    let cfg = metrics::EvalConfig { recall: SECOND_RECALL, ..metrics::EvalConfig::default() };
+    let at = serde_json::to_value(metrics::evaluate(&frames, &cfg)?)?;
+    flatten("recall_95", &at, &mut metrics);
+    Ok(metrics)
 }
 
 /// Metrics in the tables, in order.
@@ -427,9 +440,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let mut rows: Vec<RunRow> = Vec::new();
     for k in mine.iter().filter(|k| !todo.contains(k)) {
         let path = runs_root.join(scenario_name(&k.scenario)).join(k.run_id()).join("metrics.json");
-        let mut metrics = BTreeMap::new();
-        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path)?).with_context(|| path.display().to_string())?;
-        flatten("", &v, &mut metrics);
+        let metrics = run_metrics(path.parent().unwrap_or(&runs_root))?;
         rows.push(RunRow { key: k.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: None });
     }
     let queue = std::sync::Mutex::new(todo.into_iter());
@@ -457,6 +468,13 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     rows.sort_by(|x, y| x.key.cmp(&y.key));
     let stem = shard.map(|(k, n)| format!("summary.shard-{k}-of-{n}")).unwrap_or_else(|| "summary".into());
     write_summary(&out_dir, &stem, &suite.name, &rows)?;
+    if shard.is_none() {
+        let table = crate::bench_table::markdown(&suite.name, &rows);
+        spagnn::checkpoint::write_atomic(&out_dir.join("table.md"), table.as_bytes())?;
+        if suite.name == "benchmark" {
+            spagnn::checkpoint::write_atomic(&a.results.join("BENCHMARK.md"), table.as_bytes())?;
+        }
+    }
     let failed = rows.iter().filter(|r| r.status != "ok").count();
     println!("sweep {}: {} runs, {} ok, {failed} failed; summary in {}", suite.name, rows.len(), rows.len() - failed, out_dir.join(format!("{stem}.md")).display());
     if let Some(b) = baseline {
@@ -495,6 +513,7 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         eprintln!("merge: {} duplicate run(s) dropped (the same run in two shards)", before - rows.len());
     }
     write_summary(&a.out, "summary", &suite, &rows)?;
+    spagnn::checkpoint::write_atomic(&a.out.join("table.md"), crate::bench_table::markdown(&suite, &rows).as_bytes())?;
     println!("merge: {} runs of suite {suite} into {}", rows.len(), a.out.join("summary.md").display());
     Ok(())
 }

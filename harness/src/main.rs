@@ -2,6 +2,7 @@
 
 mod bench_lidar;
 mod bench_model;
+mod bench_table;
 mod cmd_bench;
 mod cmd_eval;
 mod cmd_generate;
