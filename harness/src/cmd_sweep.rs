@@ -38,6 +38,10 @@ pub struct Suite {
     /// Frames per run (default: each scenario's duration).
     #[serde(default)]
     pub frames: Option<u64>,
+    /// Checkpoint folder per learned predictor (default: `models/<variant>_cpu`), e.g.
+    /// `checkpoints = { spagnn = "models/spagnn_stage2_cpu" }`.
+    #[serde(default)]
+    pub checkpoints: BTreeMap<String, PathBuf>,
 }
 
 fn default_lidar() -> Vec<String> {
@@ -64,6 +68,7 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
             frames: Some(300),
+            checkpoints: BTreeMap::new(),
         }),
         "benchmark" => Some(Suite {
             name: "benchmark".into(),
@@ -73,6 +78,8 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64", "hdl32"]),
             ego: s(&["sumo", "yield"]),
             frames: None,
+            // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone.
+            checkpoints: [("spagnn".to_string(), PathBuf::from("models/spagnn_stage2_cpu"))].into_iter().collect(),
         }),
         // The forecast-aware ego across the library (hwenv_highway left out: its oracle's look-ahead steps 50
         // highway-env vehicles 30 times a frame, about 1 s per frame).
@@ -84,6 +91,7 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
             frames: None,
+            checkpoints: BTreeMap::new(),
         }),
         _ => None,
     }
@@ -256,6 +264,11 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
     cmd.arg("--results").arg(runs_root).args(["--run-id", &key.run_id()]);
     if let Some(f) = suite.frames {
         cmd.args(["--frames", &f.to_string()]);
+    }
+    if let Some(dir) = suite.checkpoints.get(&key.predictor) {
+        // A relative folder is the working directory's, else the repository's (`models/...` from anywhere).
+        let dir = if dir.is_relative() && !dir.exists() { traffic::pyenv::project_root().join(dir) } else { dir.clone() };
+        cmd.arg("--checkpoint").arg(dir);
     }
     let child = cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn();
     let mut child = match child {
