@@ -8,7 +8,7 @@
 //!               "nll": {"centroid_3s": 0.0, "heading_3s": 0.0}, "entropy": {"centroid_3s": 0.0, "heading_3s": 0.0},
 //!               "num_matched": 0},
 //!  "collision_permille": {"0-1s": 0.0, "0-3s": 0.0},
-//!  "ego": {"collisions": 0, "progress_m": 0.0, "min_ttc_s": null, "time_to_clear_junction_s": null}}
+//!  "ego": {"collisions": 0, "progress_m": 0.0, "min_ttc_s": null}}   (+ "time_to_clear_junction_s" when known)
 //! ```
 //! Every number is finite: means over empty sets are 0.0 (with `num_matched` 0), rates without trajectories 0.0,
 //! AP without ground truth 0.0. The same frames give the same report bit for bit (sums run in a fixed order).
@@ -162,7 +162,9 @@ pub struct EgoReport {
     /// Minimum time to collision, seconds; `null` when never.
     pub min_ttc_s: Option<f64>,
     /// Seconds from the first record until the ego's centre first leaves a junction it was in (records'
-    /// `ego.in_junction` going from true to false); `null` when it never was in one or never left it.
+    /// `ego.in_junction` going from true to false); absent when it never was in one or never left it (so a
+    /// run without junctions keeps DESIGN.md's layout exactly).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_to_clear_junction_s: Option<f64>,
 }
 
