@@ -188,12 +188,8 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
                                 ahead.extend(sim.rollout(STEPS, f.ego.speed)?);
                                 predict(Baseline::Oracle, &ahead, 0, &seen)
                             }
-                            Some(b) => {
-                                frames.push(f.clone());
-                                let d = predict(b, &frames, k, &seen);
-                                frames.pop();
-                                d
-                            }
+                            // Constant velocity reads the frame itself only.
+                            Some(b) => predict(b, std::slice::from_ref(&f), 0, &seen),
                             None => Vec::new(),
                         };
                         times.model.push(t4.elapsed().as_secs_f64());
