@@ -1,6 +1,6 @@
 //! Same scenario and seed: byte-identical traces; another seed: a different one.
 
-use crate::util::{record, scratch};
+use crate::util::{harness_cmd, ok, record, scratch};
 
 fn assert_deterministic(scenario: &str, frames: u64) {
     let dir = scratch(&format!("determinism_{scenario}"));
@@ -22,4 +22,54 @@ fn sumo_same_seed_same_bytes() {
 #[test]
 fn highway_env_same_seed_same_bytes() {
     assert_deterministic("hwenv_highway", 60);
+}
+
+/// Every file under `root`, relative path -> bytes.
+fn tree(root: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("read dir").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(root).expect("under root").to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&p).expect("read file"));
+            }
+        }
+    }
+    out
+}
+
+/// The same sweep with `--jobs 1`, with `--jobs 2`, and again with `--jobs 2`, under 1, 3 and the default
+/// number of model threads: byte-identical runs, summaries and tables (only `resources.json`, the memory and
+/// wall time, differs).
+#[test]
+fn a_sweep_is_byte_identical_across_jobs_threads_and_repeats() {
+    let dir = scratch("determinism_sweep");
+    let suite = dir.join("suite.toml");
+    std::fs::write(&suite, "name = \"det\"\nscenarios = [\"car_following\", \"4way_stop\"]\nseeds = [2]\npredictors = [\"const-velocity\", \"oracle\", \"spagnn\"]\nframes = 40\n").expect("write suite");
+    let mut trees = Vec::new();
+    for (name, jobs, threads) in [("a", "1", Some("1")), ("b", "2", Some("3")), ("c", "2", None)] {
+        let results = dir.join(name);
+        let mut cmd = harness_cmd(&["sweep", "--suite", suite.to_str().expect("utf-8"), "--jobs", jobs, "--results", results.to_str().expect("utf-8")]);
+        match threads {
+            Some(t) => cmd.env("RAYON_NUM_THREADS", t),
+            None => cmd.env_remove("RAYON_NUM_THREADS"),
+        };
+        let out = ok(cmd.output().expect("start harness"), &format!("sweep {name}"));
+        assert!(String::from_utf8_lossy(&out.stdout).contains("6 runs, 6 ok, 0 failed"), "{}", String::from_utf8_lossy(&out.stdout));
+        let mut t = tree(&results.join("det"));
+        assert!(t.remove("resources.json").is_some(), "{name}: resources.json written");
+        trees.push(t);
+    }
+    let files: Vec<&String> = trees[0].keys().collect();
+    assert!(files.iter().filter(|f| f.ends_with("frames.jsonl")).count() == 6 && files.contains(&&"summary.json".to_string()), "{files:?}");
+    for (name, t) in ["b (--jobs 2, 3 threads)", "c (--jobs 2 again)"].iter().zip(&trees[1..]) {
+        assert_eq!(t.keys().collect::<Vec<_>>(), files, "{name}: other files");
+        for (f, bytes) in &trees[0] {
+            assert!(&t[f] == bytes, "{name}: {f} differs from the --jobs 1 run");
+        }
+    }
 }

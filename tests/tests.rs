@@ -4,6 +4,7 @@
 mod util;
 
 mod bad_input;
+mod bad_inputs;
 mod determinism;
 mod ego_yield;
 mod eval;

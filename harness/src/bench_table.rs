@@ -132,7 +132,7 @@ mod tests {
 
     fn row(predictor: &str, ego: &str, scenario: &str, l2: f64, coll: f64) -> RunRow {
         let metrics: BTreeMap<String, f64> = [("forecast.l2_cm.3s", l2), ("recall_95.forecast.l2_cm.3s", l2 * 2.0), ("ego.collisions", coll), ("ego.progress_m", 100.0)].into_iter().map(|(k, v)| (k.to_string(), v)).collect();
-        RunRow { key: RunKey { scenario: scenario.into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into(), ego: ego.into() }, status: "ok".into(), error: None, metrics, peak_rss_mib: None }
+        RunRow { key: RunKey { scenario: scenario.into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into(), ego: ego.into() }, status: "ok".into(), error: None, metrics, peak_rss_mib: None, wall_s: None }
     }
 
     #[test]

@@ -44,6 +44,9 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
 /// Scores `frames_path` at `recall`, writes `out` (and the plots beside it when `plots`).
 pub fn eval_to(frames_path: &Path, recall: f64, out: &Path, with_plots: bool) -> Result<()> {
     let frames = read_frames(frames_path)?;
+    if frames.is_empty() {
+        bail!("{}: no frames to score", frames_path.display());
+    }
     let cfg = EvalConfig { recall, ..EvalConfig::default() };
     let report = evaluate(&frames, &cfg).with_context(|| format!("scoring {}", frames_path.display()))?;
     traffic::trace::write_atomic(out, &to_json(&report)?)?;

@@ -171,6 +171,10 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
         }
     }
     bar.finish_and_clear();
+    // The manifest says the set is complete: it is (re)written only when every sequence is.
+    if !failures.is_empty() {
+        bail!("{} sequence(s) failed: {}; rerun the same command to retry only those", failures.len(), failures.join(", "));
+    }
     let manifest = dir.write_manifest(serde_json::to_value(&profile)?, grid, &MAP_CHANNELS)?;
     eprintln!(
         "generate: {} sequences complete, {} train / {} val samples in {}",
@@ -179,9 +183,6 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
         manifest.counts.val,
         a.out.display()
     );
-    if !failures.is_empty() {
-        bail!("{} sequence(s) failed: {}; rerun the same command to retry only those", failures.len(), failures.join(", "));
-    }
     Ok(())
 }
 

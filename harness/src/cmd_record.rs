@@ -21,7 +21,7 @@ pub struct RecordArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Frames to record (default: the scenario's whole duration).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     frames: Option<u64>,
     /// Command this target speed to the ego every step, metres per second (default: the simulator drives it).
     #[arg(long, value_name = "MPS")]

@@ -45,7 +45,7 @@ pub struct ScenarioArgs {
     #[arg(long)]
     lidar: Option<String>,
     /// Frames to score (default: the scenario's whole duration).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     frames: Option<u64>,
     /// The model's compute backend: flex (default, or `INTERPLAY_BACKEND`); libtorch, cuda, wgpu in builds
     /// with those features.

@@ -144,9 +144,63 @@ pub struct RunRow {
     /// Its metrics, flattened (`detection.ap.0.7`, `forecast.l2_cm.3s`, ...).
     #[serde(default)]
     pub metrics: BTreeMap<String, f64>,
-    /// Peak resident memory of its process, MiB (Linux; absent where unknown).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Peak resident memory of its process, MiB (Linux; absent where unknown). Not in the summary (it varies
+    /// from run to run, and summaries are byte-identical for the same suite): in `resources.json`.
+    #[serde(skip)]
     pub peak_rss_mib: Option<f64>,
+    /// Wall time of its process, seconds (in `resources.json`, like the memory).
+    #[serde(skip)]
+    pub wall_s: Option<f64>,
+}
+
+/// What a run cost, as `resources.json` keeps it (by run label; a `--resume` keeps the entries of runs it
+/// does not redo).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+struct Resources {
+    status: String,
+    peak_rss_mib: Option<f64>,
+    wall_s: Option<f64>,
+}
+
+/// Peak resident memory of this process, MiB.
+fn own_peak_rss_mib() -> Option<f64> {
+    peak_rss_mib(Path::new("/proc/self/status"))
+}
+
+/// Updates `dir/resources.json` with this invocation's runs and prints the spread of their peak memory.
+fn write_resources(dir: &Path, rows: &[RunRow]) -> Result<()> {
+    let path = dir.join("resources.json");
+    let mut all: BTreeMap<String, Resources> = std::fs::read(&path).ok().and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok()).and_then(|v| serde_json::from_value(v.get("runs")?.clone()).ok()).unwrap_or_default();
+    for r in rows.iter().filter(|r| r.wall_s.is_some()) {
+        all.insert(r.key.label(), Resources { status: r.status.clone(), peak_rss_mib: r.peak_rss_mib, wall_s: r.wall_s });
+    }
+    let json = serde_json::json!({"sweep_peak_rss_mib": own_peak_rss_mib(), "runs": all});
+    spagnn::checkpoint::write_atomic(&path, &serde_json::to_vec_pretty(&json)?)?;
+    let mut rss: Vec<f64> = rows.iter().filter_map(|r| r.peak_rss_mib).collect();
+    rss.sort_by(f64::total_cmp);
+    if let (Some(lo), Some(hi)) = (rss.first(), rss.last()) {
+        println!(
+            "peak RSS per run ({} runs): min {lo:.0} MiB, median {:.0} MiB, max {hi:.0} MiB; this sweep process {:.0} MiB ({})",
+            rss.len(),
+            rss[rss.len() / 2],
+            own_peak_rss_mib().unwrap_or(f64::NAN),
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Removes what killed earlier attempts of a run left (`.<run_id>.<pid>.partial` folders): a run about to be
+/// done again is not running anywhere else (the runs of one suite are disjoint across shards and jobs).
+fn remove_stale_partials(runs_root: &Path, key: &RunKey) {
+    let dir = runs_root.join(scenario_name(&key.scenario));
+    let prefix = format!(".{}.", key.run_id());
+    for e in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with(&prefix) && name.ends_with(".partial") {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
 }
 
 /// `harness sweep` arguments.
@@ -257,8 +311,10 @@ fn peak_rss_mib(status_path: &Path) -> Option<f64> {
 fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
     let exe = match std::env::current_exe() {
         Ok(e) => e,
-        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("locating the harness binary: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None },
+        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("locating the harness binary: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None, wall_s: None },
     };
+    remove_stale_partials(runs_root, key);
+    let started = std::time::Instant::now();
     let mut cmd = Command::new(exe);
     cmd.args(["scenario", &key.scenario, "--seed", &key.seed.to_string(), "--predictor", &key.predictor, "--lidar", &key.lidar, "--ego", &key.ego, "--pictures", "0"]);
     cmd.arg("--results").arg(runs_root).args(["--run-id", &key.run_id()]);
@@ -273,7 +329,7 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
     let child = cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn();
     let mut child = match child {
         Ok(c) => c,
-        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("starting harness scenario: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None },
+        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("starting harness scenario: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None, wall_s: None },
     };
     let status_path = PathBuf::from(format!("/proc/{}/status", child.id()));
     let stderr = child.stderr.take();
@@ -291,17 +347,18 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
         }
     };
     let err_text = reader.join().unwrap_or_default();
+    let wall_s = Some(started.elapsed().as_secs_f64());
     let tail = |t: &str| t.lines().rev().take(3).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join(" | ");
     match status {
         Ok(s) if s.success() => {
             let dir = runs_root.join(scenario_name(&key.scenario)).join(key.run_id());
             match run_metrics(&dir) {
-                Ok(metrics) => RunRow { key: key.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: rss },
-                Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{}: {e:#}", dir.display())), metrics: BTreeMap::new(), peak_rss_mib: rss },
+                Ok(metrics) => RunRow { key: key.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: rss, wall_s },
+                Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{}: {e:#}", dir.display())), metrics: BTreeMap::new(), peak_rss_mib: rss, wall_s },
             }
         }
-        Ok(s) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{s}: {}", tail(&err_text))), metrics: BTreeMap::new(), peak_rss_mib: rss },
-        Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("waiting: {e}")), metrics: BTreeMap::new(), peak_rss_mib: rss },
+        Ok(s) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{s}: {}", tail(&err_text))), metrics: BTreeMap::new(), peak_rss_mib: rss, wall_s },
+        Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("waiting: {e}")), metrics: BTreeMap::new(), peak_rss_mib: rss, wall_s },
     }
 }
 
@@ -352,7 +409,7 @@ fn write_summary(dir: &Path, stem: &str, suite: &str, rows: &[RunRow]) -> Result
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let json = serde_json::to_vec_pretty(&serde_json::json!({"suite": suite, "runs": rows}))?;
     spagnn::checkpoint::write_atomic(&dir.join(format!("{stem}.json")), &json)?;
-    let mut csv = String::from("scenario,seed,predictor,lidar,ego,status,peak_rss_mib");
+    let mut csv = String::from("scenario,seed,predictor,lidar,ego,status");
     for (k, _) in TABLE {
         csv.push(',');
         csv.push_str(k);
@@ -366,7 +423,7 @@ fn write_summary(dir: &Path, stem: &str, suite: &str, rows: &[RunRow]) -> Result
     md.push_str(&"---|".repeat(TABLE.len()));
     md.push('\n');
     for r in rows {
-        csv.push_str(&format!("{},{},{},{},{},{},{}", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.key.ego, r.status, r.peak_rss_mib.map(|m| format!("{m:.0}")).unwrap_or_default()));
+        csv.push_str(&format!("{},{},{},{},{},{}", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.key.ego, r.status));
         md.push_str(&format!("| {} | {} | {} | {} | {} | {} |", r.key.scenario, r.key.seed, r.key.predictor, r.key.lidar, r.key.ego, r.status));
         for (k, _) in TABLE {
             let v = r.metrics.get(k).map(|v| format!("{v:.3}")).unwrap_or_default();
@@ -454,7 +511,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     for k in mine.iter().filter(|k| !todo.contains(k)) {
         let path = runs_root.join(scenario_name(&k.scenario)).join(k.run_id()).join("metrics.json");
         let metrics = run_metrics(path.parent().unwrap_or(&runs_root))?;
-        rows.push(RunRow { key: k.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: None });
+        rows.push(RunRow { key: k.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: None, wall_s: None });
     }
     let queue = std::sync::Mutex::new(todo.into_iter());
     let results = std::sync::Mutex::new(Vec::new());
@@ -481,6 +538,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     rows.sort_by(|x, y| x.key.cmp(&y.key));
     let stem = shard.map(|(k, n)| format!("summary.shard-{k}-of-{n}")).unwrap_or_else(|| "summary".into());
     write_summary(&out_dir, &stem, &suite.name, &rows)?;
+    write_resources(&out_dir, &rows)?;
     if shard.is_none() {
         let table = crate::bench_table::markdown(&suite.name, &rows);
         spagnn::checkpoint::write_atomic(&out_dir.join("table.md"), table.as_bytes())?;
@@ -542,6 +600,7 @@ mod tests {
             error: None,
             metrics: BTreeMap::from([("forecast.l2_cm.3s".to_string(), l2)]),
             peak_rss_mib: None,
+            wall_s: None,
         }
     }
 

@@ -3,7 +3,7 @@
 //! final place and renamed into place when it is complete, so an interrupted run never looks finished.
 
 use std::fs::{self, File};
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -71,17 +71,8 @@ pub fn to_json(value: &impl Serialize) -> Result<Vec<u8>> {
 
 /// Reads a `frames.jsonl`, naming the line and the field of the first malformed record.
 pub fn read_frames(path: &Path) -> Result<Vec<FrameRecord>> {
-    let file = File::open(path).with_context(|| format!("opening {}", path.display()))?;
-    let mut frames = Vec::new();
-    for (i, line) in BufReader::new(file).lines().enumerate() {
-        let line = line.with_context(|| format!("{}: line {}: not readable as UTF-8 text", path.display(), i + 1))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let frame: FrameRecord = serde_json::from_str(&line).map_err(|e| anyhow::anyhow!("{}: line {}: {e}", path.display(), i + 1))?;
-        frames.push(frame);
-    }
-    Ok(frames)
+    let bytes = fs::read(path).with_context(|| format!("opening {}", path.display()))?;
+    metrics::parse_frames_jsonl(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]

@@ -37,7 +37,7 @@ pub use overlap::{OVERLAP_TOLERANCE_M, bounding_radius, boxes_overlap, separatio
 pub use precision_recall::{
     OperatingPoint, PrCurve, PrPoint, average_precision, operating_point, pooled_order, pr_curve,
 };
-pub use records::{ActorRecord, BoxRecord, DetectionRecord, EgoPose, ForecastStep, FrameRecord};
+pub use records::{ActorRecord, BoxRecord, DetectionRecord, EgoPose, ForecastStep, FrameRecord, parse_frames_jsonl};
 pub use report::{
     AP_IOUS, ApReport, CollisionReport, DetectionReport, EgoReport, EvalConfig, ForecastReport, HorizonReport,
     LawReport, MetricsReport, OPERATING_IOU, OperatingPointReport, evaluate, pr_curve_at_iou,

@@ -92,6 +92,19 @@ pub struct Manifest {
     pub counts: Counts,
 }
 
+impl Manifest {
+    /// Parses and checks the bytes of a `manifest.json` (`path` names it in messages): this build's format
+    /// version, a valid grid.
+    pub fn parse(bytes: &[u8], path: &Path) -> Result<Self, DatasetError> {
+        let manifest: Manifest = serde_json::from_slice(bytes).map_err(|e| file_err(path, e))?;
+        if manifest.format_version != FORMAT_VERSION {
+            return Err(file_err(path, format!("format_version {}, this build reads {FORMAT_VERSION}", manifest.format_version)));
+        }
+        manifest.grid.validate().map_err(|e| file_err(path, format!("grid: {e}")))?;
+        Ok(manifest)
+    }
+}
+
 /// Sample counts of a set.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Counts {
@@ -268,11 +281,7 @@ impl Dataset {
     pub fn open(root: &Path) -> Result<Self, DatasetError> {
         let path = root.join("manifest.json");
         let bytes = fs::read(&path).map_err(|e| file_err(&path, e))?;
-        let manifest: Manifest = serde_json::from_slice(&bytes).map_err(|e| file_err(&path, e))?;
-        if manifest.format_version != FORMAT_VERSION {
-            return Err(file_err(&path, format!("format_version {}, this build reads {FORMAT_VERSION}", manifest.format_version)));
-        }
-        Ok(Self { root: root.to_path_buf(), manifest })
+        Ok(Self { root: root.to_path_buf(), manifest: Manifest::parse(&bytes, &path)? })
     }
 
     /// The sample ids of a split (`train` / `val`), in file order.
@@ -292,6 +301,9 @@ impl Dataset {
         let (shape, flat) = npy::decode::<f32>(&pb).map_err(|e| file_err(&pp, e))?;
         if shape.len() != 2 || shape[1] != 4 {
             return Err(file_err(&pp, format!("shape {shape:?}, expected N x 4")));
+        }
+        if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
+            return Err(file_err(&pp, format!("point {} value {} is not finite ({})", i / 4, i % 4, flat[i])));
         }
         let points = flat.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
         let (lp, lb) = read("labels", "txt")?;

@@ -105,7 +105,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
 }
 
 /// Saves a checkpoint into `dir` (created if needed): config, weights, optionally optimizer bytes, state.
+///
+/// A first save that fails (a full disk) removes what it wrote, so the folder never holds a checkpoint that
+/// is half there; a later save that fails keeps the previous complete one (its `state.json` is written last).
 pub fn save(dir: &Path, cfg: &SpagnnConfig, model: &Spagnn, optimizer: Option<&[u8]>, state: &TrainState) -> Result<TrainState, CheckpointError> {
+    let first = !dir.join(STATE_FILE).exists();
+    let res = save_files(dir, cfg, model, optimizer, state);
+    if res.is_err() && first {
+        for f in [CONFIG_FILE, MODEL_FILE, OPTIMIZER_FILE] {
+            let _ = fs::remove_file(dir.join(f));
+        }
+        let _ = fs::remove_dir(dir);
+    }
+    res
+}
+
+fn save_files(dir: &Path, cfg: &SpagnnConfig, model: &Spagnn, optimizer: Option<&[u8]>, state: &TrainState) -> Result<TrainState, CheckpointError> {
     fs::create_dir_all(dir).map_err(|e| file_err(dir, e))?;
     let model_bytes = model.clone().into_record().into_bytes().map_err(|e| file_err(&dir.join(MODEL_FILE), e))?;
     let mut state = state.clone();
@@ -129,17 +144,45 @@ pub fn save(dir: &Path, cfg: &SpagnnConfig, model: &Spagnn, optimizer: Option<&[
 /// Reads and validates `config.json`.
 pub fn load_config(dir: &Path) -> Result<SpagnnConfig, CheckpointError> {
     let path = dir.join(CONFIG_FILE);
-    let text = fs::read_to_string(&path).map_err(|e| file_err(&path, e))?;
-    let cfg: SpagnnConfig = serde_json::from_str(&text).map_err(|e| invalid(&path, format!("not a model configuration: {e}")))?;
-    cfg.validate().map_err(|e| invalid(&path, e.to_string()))?;
+    let bytes = fs::read(&path).map_err(|e| file_err(&path, e))?;
+    parse_config(&bytes, &path)
+}
+
+/// Parses and validates the bytes of a `config.json` (`path` names it in messages).
+pub fn parse_config(bytes: &[u8], path: &Path) -> Result<SpagnnConfig, CheckpointError> {
+    let cfg: SpagnnConfig = serde_json::from_slice(bytes).map_err(|e| invalid(path, format!("not a model configuration: {e}")))?;
+    cfg.validate().map_err(|e| invalid(path, e.to_string()))?;
     Ok(cfg)
+}
+
+/// The model of `config` with the weights in `bytes` (a `model.bpk`; `path` names it in messages).
+pub fn parse_weights(config: &SpagnnConfig, bytes: Vec<u8>, path: &Path, device: &Device) -> Result<Spagnn, CheckpointError> {
+    let record = ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| invalid(path, format!("not a burnpack weight file ({e})")))?;
+    Spagnn::new(config, device).try_load_record(record).map_err(|e| {
+        invalid(path, format!("the weights do not fit config.json (preset {}, variant {}): {}", config.preset, config.variant.name(), first_mismatches(&e.to_string())))
+    })
+}
+
+/// burn lists every mismatching tensor (hundreds for another preset): the first two and the count say enough.
+fn first_mismatches(message: &str) -> String {
+    let Some((head, list)) = message.split_once(": [\"") else { return message.to_string() };
+    let items: Vec<&str> = list.trim_end_matches("\"]").split("\", \"").collect();
+    if items.len() <= 2 {
+        return message.to_string();
+    }
+    format!("{head}: {}; {} (and {} more tensors)", items[0], items[1], items.len() - 2)
 }
 
 /// Reads `state.json`.
 pub fn load_state(dir: &Path) -> Result<TrainState, CheckpointError> {
     let path = dir.join(STATE_FILE);
-    let text = fs::read_to_string(&path).map_err(|e| file_err(&path, e))?;
-    serde_json::from_str(&text).map_err(|e| invalid(&path, format!("not a training state: {e}")))
+    let bytes = fs::read(&path).map_err(|e| file_err(&path, e))?;
+    parse_state(&bytes, &path)
+}
+
+/// Parses the bytes of a `state.json` (`path` names it in messages).
+pub fn parse_state(bytes: &[u8], path: &Path) -> Result<TrainState, CheckpointError> {
+    serde_json::from_slice(bytes).map_err(|e| invalid(path, format!("not a training state: {e}")))
 }
 
 /// A loaded checkpoint.
@@ -170,10 +213,7 @@ pub fn load(dir: &Path, device: &Device, optimizer: bool) -> Result<Loaded, Chec
     if model_sha256 != state.model_sha256 {
         return Err(invalid(&model_path, format!("its sha256 {model_sha256} is not the {} that state.json recorded: the save was cut short or the file was replaced", state.model_sha256)));
     }
-    let record = ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| invalid(&model_path, format!("not a burnpack weight file ({e})")))?;
-    let model = Spagnn::new(&config, device).try_load_record(record).map_err(|e| {
-        invalid(&model_path, format!("the weights do not fit config.json (preset {}, variant {}): {e}", config.preset, config.variant.name()))
-    })?;
+    let model = parse_weights(&config, bytes, &model_path, device)?;
     let optimizer = if optimizer && dir.join(OPTIMIZER_FILE).is_file() {
         let path = dir.join(OPTIMIZER_FILE);
         let bytes = fs::read(&path).map_err(|e| file_err(&path, e))?;

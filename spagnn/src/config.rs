@@ -316,6 +316,20 @@ impl SpagnnConfig {
         if self.future_steps == 0 {
             return bad("future_steps must be >= 1".into());
         }
+        // Upper bounds: a configuration past them is a typo or a corrupt file, and building it would exhaust memory.
+        let widths = self.lidar_stream.widths.iter().chain(&self.map_stream.widths).chain(&g.cnn_r_widths).chain([&self.header_width, &g.mlp_hidden, &g.edge_hidden, &g.state_embed]);
+        let layers = self.lidar_stream.layers.iter().chain(&self.map_stream.layers).chain([&self.header_layers, &g.steps]);
+        let strides = self.lidar_stream.strides.iter().chain(&self.map_stream.strides).chain([&self.stem_stride]);
+        let rroi_cells = ((r.ahead_m + r.behind_m) / r.pixel_m) as f64 * (2.0 * r.half_width_m / r.pixel_m) as f64;
+        if i.nx > 8192 || i.ny > 8192 || i.lidar_channels > 4096 || i.map_channels > 4096 {
+            return bad(format!("input of {} + {} channels on {} x {} cells is past the limits (4096 channels, 8192 cells a side)", i.lidar_channels, i.map_channels, i.ny, i.nx));
+        }
+        if widths.copied().max().unwrap_or(0) > 8192 || layers.copied().max().unwrap_or(0) > 64 || strides.copied().max().unwrap_or(0) > 16 {
+            return bad("a width past 8192, a layer count past 64 or a stride past 16".into());
+        }
+        if self.detect.top_k > 100_000 || self.future_steps > 1000 || !(rroi_cells <= 1e6) {
+            return bad(format!("detect.top_k {} (<= 100000), future_steps {} (<= 1000) or an RRoI of {rroi_cells} cells (<= 1e6)", self.detect.top_k, self.future_steps));
+        }
         let t = &self.train;
         if t.batch_size == 0 || !(t.base_lr > 0.0) || t.schedule_probs.iter().any(|p| !(0.0..=1.0).contains(p)) {
             return bad("train: batch_size >= 1, base_lr > 0, schedule_probs in [0, 1]".into());

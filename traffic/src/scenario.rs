@@ -164,7 +164,13 @@ impl ScenarioSpec {
     /// Parses and validates one `scenario.toml`.
     pub fn load(file: &Path) -> Result<Self, TrafficError> {
         let text = fs::read_to_string(file).map_err(|e| TrafficError::Scenario { path: file.into(), message: e.to_string() })?;
-        let mut spec: Self = toml::from_str(&text)
+        Self::parse(&text, file)
+    }
+
+    /// Parses and validates the text of a `scenario.toml` found at `file` (its folder resolves the files;
+    /// nothing is read from disk).
+    pub fn parse(text: &str, file: &Path) -> Result<Self, TrafficError> {
+        let mut spec: Self = toml::from_str(text)
             .map_err(|e| TrafficError::Scenario { path: file.into(), message: e.to_string().trim_end().to_string() })?;
         spec.dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
         spec.resolve_files();

@@ -71,15 +71,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrafficError> {
 /// Reads every frame of a trace, checking that frames are consecutive.
 pub fn read_trace(path: &Path) -> Result<Vec<SceneFrame>, TrafficError> {
     let file = File::open(path).map_err(|e| TrafficError::io(path, e))?;
+    parse_trace(BufReader::new(file), path)
+}
+
+/// Parses a trace from `reader` (`path` names it in messages): one frame per line, consecutive, at least one.
+pub fn parse_trace(reader: impl BufRead, path: &Path) -> Result<Vec<SceneFrame>, TrafficError> {
     let mut frames: Vec<SceneFrame> = Vec::new();
-    for (i, line) in BufReader::new(file).lines().enumerate() {
+    for (i, line) in reader.lines().enumerate() {
         let err = |message: String| TrafficError::Trace { path: path.into(), message: format!("line {}: {message}", i + 1) };
         let line = line.map_err(|e| err(e.to_string()))?;
         if line.trim().is_empty() {
             continue;
         }
         let frame: SceneFrame = serde_json::from_str(&line).map_err(|e| err(e.to_string()))?;
-        if let Some(prev) = frames.last().filter(|p| frame.frame != p.frame + 1) {
+        if let Some(prev) = frames.last().filter(|p| Some(frame.frame) != p.frame.checked_add(1)) {
             return Err(err(format!("frame {} follows frame {}", frame.frame, prev.frame)));
         }
         frames.push(frame);
@@ -94,5 +99,10 @@ pub fn read_trace(path: &Path) -> Result<Vec<SceneFrame>, TrafficError> {
 pub fn read_trace_map(trace: &Path) -> Result<MapElements, TrafficError> {
     let path = map_path(trace);
     let bytes = fs::read(&path).map_err(|e| TrafficError::io(&path, e))?;
-    serde_json::from_slice(&bytes).map_err(|e| TrafficError::Trace { path, message: e.to_string() })
+    parse_trace_map(&bytes, &path)
+}
+
+/// Parses the bytes of a trace's map file (`path` names it in messages).
+pub fn parse_trace_map(bytes: &[u8], path: &Path) -> Result<MapElements, TrafficError> {
+    serde_json::from_slice(bytes).map_err(|e| TrafficError::Trace { path: path.into(), message: e.to_string() })
 }

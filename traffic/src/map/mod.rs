@@ -5,4 +5,4 @@ mod polyline;
 mod sumo_net;
 
 pub(crate) use polyline::{lane_polygon, offset_polyline};
-pub use sumo_net::read_sumo_net;
+pub use sumo_net::{parse_sumo_net, read_sumo_net};

@@ -37,7 +37,8 @@ struct RawEdge {
     lanes: Vec<RawLane>,
 }
 
-fn parse_sumo_net(text: &str) -> Result<MapElements, String> {
+/// Parses the text of a network file; the error is the message (line and element) without the path.
+pub fn parse_sumo_net(text: &str) -> Result<MapElements, String> {
     let doc = Document::parse(text).map_err(|e| format!("not valid XML: {e}"))?;
     let root = doc.root_element();
     if !root.has_tag_name("net") {
