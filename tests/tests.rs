@@ -13,4 +13,5 @@ mod scenario;
 mod scenarios;
 mod sumo_fcd;
 mod sweep;
+mod tracking;
 mod train;

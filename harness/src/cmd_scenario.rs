@@ -124,6 +124,7 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
         }
         None => None,
     };
+    let mut tracks = a.predictor.track_motion().map(crate::track_predictor::TrackPredictor::new);
     // The evaluated region: the model's BEV grid (the cpu grid for the baselines), so that every predictor is
     // scored on the same actors.
     let eval_grid = model.as_ref().map(|m| m.grid.clone()).unwrap_or_else(sensor_sim::BevGrid::cpu);
@@ -173,7 +174,10 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
                     let k = frames.len();
                     let early = if let Some(mp) = model.as_mut() {
                         let before = mp.times;
-                        let dets = mp.predict(&f, sweep)?;
+                        let mut dets = mp.predict(&f, sweep)?;
+                        if let Some(tp) = tracks.as_mut() {
+                            dets = tp.step(&dets);
+                        }
                         times.voxels.push(mp.times.voxels_s - before.voxels_s);
                         times.map.push(mp.times.map_s - before.map_s);
                         times.model.push(mp.times.model_s - before.model_s);

@@ -23,6 +23,7 @@ mod render;
 mod render_lidar;
 mod results;
 mod scenario_arg;
+mod track_predictor;
 
 use std::process::ExitCode;
 

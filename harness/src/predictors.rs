@@ -33,6 +33,15 @@ pub enum Predictor {
     ConstVelocity,
     /// Ground-truth boxes of the actors the LiDAR sees, their true future.
     Oracle,
+    /// Detect-track-forecast: the spagnn checkpoint's detections, the IMM-UKF tracker, a constant-velocity
+    /// forecast of each track.
+    #[value(name = "d+t+cv")]
+    #[serde(rename = "d+t+cv")]
+    DtCv,
+    /// Detect-track-forecast with a constant-turn-rate forecast.
+    #[value(name = "d+t+ctrv")]
+    #[serde(rename = "d+t+ctrv")]
+    DtCtrv,
 }
 
 /// The predictors that need no model.
@@ -49,7 +58,8 @@ impl Predictor {
     pub fn variant(self) -> Option<spagnn::Variant> {
         use spagnn::Variant as V;
         Some(match self {
-            Predictor::Spagnn => V::Spagnn,
+            // The tracking baselines run the full model's detector.
+            Predictor::Spagnn | Predictor::DtCv | Predictor::DtCtrv => V::Spagnn,
             Predictor::Mlp => V::Mlp,
             Predictor::MlpRroi => V::MlpRroi,
             Predictor::Gnn => V::Gnn,
@@ -64,6 +74,15 @@ impl Predictor {
         match self {
             Predictor::ConstVelocity => Some(Baseline::ConstVelocity),
             Predictor::Oracle => Some(Baseline::Oracle),
+            _ => None,
+        }
+    }
+
+    /// The tracker's forecasting model, for the detect-track-forecast baselines.
+    pub fn track_motion(self) -> Option<tracker::imm::Motion> {
+        match self {
+            Predictor::DtCv => Some(tracker::imm::Motion::ConstantVelocity),
+            Predictor::DtCtrv => Some(tracker::imm::Motion::ConstantTurnRate),
             _ => None,
         }
     }
