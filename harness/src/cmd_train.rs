@@ -38,7 +38,7 @@ pub struct TrainArgs {
     /// features.
     #[arg(long)]
     backend: Option<String>,
-    /// Second-stage variant: mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn.
+    /// Second-stage variant: mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn, e2e_slstm, e2e_csp, e2e_carnet.
     #[arg(long, default_value = "spagnn")]
     variant: String,
     /// Checkpoint folder (created).
@@ -232,7 +232,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         if has_checkpoint {
             bail!("{} already holds a checkpoint: pass --resume to continue it, or choose another --out", a.out.display());
         }
-        let variant = Variant::parse(&a.variant).with_context(|| format!("--variant {}: unknown (mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn)", a.variant))?;
+        let variant = Variant::parse(&a.variant).with_context(|| format!("--variant {}: unknown (mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn, e2e_slstm, e2e_csp, e2e_carnet)", a.variant))?;
         let mut cfg = SpagnnConfig::preset(&a.preset, set.input.clone())?;
         cfg.variant = variant;
         cfg.train.seed = a.seed;

@@ -29,6 +29,12 @@ pub enum Predictor {
     GnnGlobalBoxes,
     /// Ablation: GNN with relative boxes (models/gnn_relative_boxes_cpu).
     GnnRelativeBoxes,
+    /// End-to-end Social LSTM on our backbone (models/e2e_slstm_cpu).
+    E2eSlstm,
+    /// End-to-end Convolutional Social Pooling on our backbone (models/e2e_csp_cpu).
+    E2eCsp,
+    /// End-to-end CAR-Net on our backbone (models/e2e_carnet_cpu).
+    E2eCarnet,
     /// Ground-truth boxes of the actors the LiDAR sees, straight-line future.
     ConstVelocity,
     /// Ground-truth boxes of the actors the LiDAR sees, their true future.
@@ -65,6 +71,9 @@ impl Predictor {
             Predictor::Gnn => V::Gnn,
             Predictor::GnnGlobalBoxes => V::GnnGlobalBoxes,
             Predictor::GnnRelativeBoxes => V::GnnRelativeBoxes,
+            Predictor::E2eSlstm => V::E2eSlstm,
+            Predictor::E2eCsp => V::E2eCsp,
+            Predictor::E2eCarnet => V::E2eCarnet,
             Predictor::ConstVelocity | Predictor::Oracle => return None,
         })
     }

@@ -28,12 +28,27 @@ pub enum Variant {
     GnnRelativeBoxes,
     /// The full model: relative boxes and the sender's output state transformed into the receiver's frame.
     Spagnn,
+    /// End-to-end Social LSTM (the paper's appendix): social pooling of LSTM states, unrolled from now.
+    E2eSlstm,
+    /// End-to-end Convolutional Social Pooling: the social tensor of per-actor features, convolved, an LSTM decoder.
+    E2eCsp,
+    /// End-to-end CAR-Net: attention over the RRoI features, the per-actor features as the motion context.
+    E2eCarnet,
 }
 
 impl Variant {
-    /// Every variant, in Table III's order.
-    pub const ALL: [Variant; 6] =
-        [Variant::Mlp, Variant::MlpRroi, Variant::Gnn, Variant::GnnGlobalBoxes, Variant::GnnRelativeBoxes, Variant::Spagnn];
+    /// Every variant: Table III's order, then Table I's end-to-end baselines.
+    pub const ALL: [Variant; 9] = [
+        Variant::Mlp,
+        Variant::MlpRroi,
+        Variant::Gnn,
+        Variant::GnnGlobalBoxes,
+        Variant::GnnRelativeBoxes,
+        Variant::Spagnn,
+        Variant::E2eSlstm,
+        Variant::E2eCsp,
+        Variant::E2eCarnet,
+    ];
 
     /// The config-file name (`mlp`, `mlp_rroi`, ..., `spagnn`).
     pub fn name(self) -> &'static str {
@@ -44,6 +59,9 @@ impl Variant {
             Variant::GnnGlobalBoxes => "gnn_global_boxes",
             Variant::GnnRelativeBoxes => "gnn_relative_boxes",
             Variant::Spagnn => "spagnn",
+            Variant::E2eSlstm => "e2e_slstm",
+            Variant::E2eCsp => "e2e_csp",
+            Variant::E2eCarnet => "e2e_carnet",
         }
     }
 
@@ -54,7 +72,12 @@ impl Variant {
 
     /// Whether the second stage runs the GNN.
     pub fn uses_gnn(self) -> bool {
-        !matches!(self, Variant::Mlp | Variant::MlpRroi)
+        matches!(self, Variant::Gnn | Variant::GnnGlobalBoxes | Variant::GnnRelativeBoxes | Variant::Spagnn)
+    }
+
+    /// Whether the second stage is one of the end-to-end adapted baselines ([`crate::e2e`]).
+    pub fn is_e2e(self) -> bool {
+        matches!(self, Variant::E2eSlstm | Variant::E2eCsp | Variant::E2eCarnet)
     }
 }
 

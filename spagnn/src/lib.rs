@@ -17,6 +17,7 @@ pub mod checkpoint;
 pub mod compute;
 pub mod config;
 pub mod detect;
+pub mod e2e;
 pub mod loss;
 pub mod model;
 pub mod relational;

@@ -147,6 +147,7 @@ pub struct SecondStage {
     state_embed: Option<Mlp>,
     gru: Option<GruCell>,
     output: Option<Mlp>,
+    e2e: Option<crate::e2e::E2eStage>,
     steps: usize,
     future_steps: usize,
     hidden: usize,
@@ -200,6 +201,7 @@ impl SecondStage {
         } else {
             (None, None, None, None)
         };
+        let e2e = variant.is_e2e().then(|| crate::e2e::E2eStage::new(variant, hidden, g.mlp_hidden, cfg.future_steps, device));
         Self {
             rroi: rroi_cfg.init(),
             cnn_r,
@@ -208,6 +210,7 @@ impl SecondStage {
             state_embed,
             gru,
             output,
+            e2e,
             steps: g.steps,
             future_steps: cfg.future_steps,
             hidden,
@@ -226,15 +229,17 @@ impl SecondStage {
 
     /// Initial hidden states `[n, hidden]` of `boxes` read from one sample's feature map `[1, c, h, w]`.
     pub fn initial_hidden(&self, features: Tensor<4>, boxes: &[BevBox]) -> Tensor<2> {
+        pool(self.actor_maps(features, boxes))
+    }
+
+    /// Each box's RRoI region through CNN_R, `[n, c, h, w]`, from one sample's feature map `[1, c, h, w]`.
+    fn actor_maps(&self, features: Tensor<4>, boxes: &[BevBox]) -> Tensor<4> {
         let device = features.device();
-        let n = boxes.len();
-        let regions = self.rroi.forward(features, boxes_tensor(boxes, &device).unsqueeze_dim::<3>(0)); // [n, c, oh, ow]
-        let mut x = regions;
+        let mut x = self.rroi.forward(features, boxes_tensor(boxes, &device).unsqueeze_dim::<3>(0)); // [n, c, oh, ow]
         for c in &self.cnn_r {
             x = c.forward(x);
         }
-        let [_, c, h, w] = x.dims();
-        x.reshape([n, c, h * w]).max_dim(2).reshape([n, c])
+        x
     }
 
     /// Output states `[n, future_steps, 7]` of `boxes` (in each box's frame) from one sample's feature map
@@ -242,6 +247,10 @@ impl SecondStage {
     pub fn forward(&self, features: Tensor<4>, boxes: &[BevBox]) -> Tensor<3> {
         let device = features.device();
         let n = boxes.len();
+        if let Some(e2e) = &self.e2e {
+            let maps = self.actor_maps(features, boxes);
+            return e2e.forward(pool(maps.clone()), maps, boxes);
+        }
         let mut h = self.initial_hidden(features, boxes);
         let mut o = parametrize(self.init.forward(h.clone()), self.future_steps);
         let (Some(edge), Some(gru), Some(output)) = (&self.edge, &self.gru, &self.output) else { return o };
@@ -289,6 +298,12 @@ impl SecondStage {
         }
         o
     }
+}
+
+/// The spatial max of per-actor maps `[n, c, h, w]` -> `[n, c]`.
+fn pool(x: Tensor<4>) -> Tensor<2> {
+    let [n, c, h, w] = x.dims();
+    x.reshape([n, c, h * w]).max_dim(2).reshape([n, c])
 }
 
 fn edge_out(edge: &Mlp) -> usize {
