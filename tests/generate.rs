@@ -135,8 +135,8 @@ fn a_failure_in_the_middle_of_a_sequence_leaves_no_complete_looking_frame() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("4way_stop_s0002 failed") && stderr.contains("4way_stop_s0002_000005.npy") && !stderr.contains("panicked"), "{stderr}");
     assert!(!set.join("done/4way_stop_s0002.json").exists(), "the failed sequence must not be marked done");
-    let manifest: serde_json::Value = serde_json::from_slice(&fs::read(set.join("manifest.json")).expect("manifest")).expect("json");
-    assert_eq!(manifest["sequences"].as_array().map(Vec::len), Some(0), "{manifest}");
+    // The manifest says a set is complete: a generate with a failed sequence writes none.
+    assert!(!set.join("manifest.json").exists(), "a failed generate wrote manifest.json");
     for sub in ["labels", "tracks", "maps"] {
         assert!(!set.join(sub).join("4way_stop_s0002_000005").with_extension(if sub == "labels" { "txt" } else if sub == "tracks" { "json" } else { "npy" }).exists(), "{sub} of the failed frame exists");
     }

@@ -1,5 +1,6 @@
-//! The paper's Table III on a sweep's rows: one row per predictor (Table III's order, then the named
-//! baselines), one section per LiDAR profile.
+//! The paper's Tables I and III on a sweep's rows: one row per predictor (Table I's detect-track-forecast and
+//! end-to-end baselines, Table III's ablations in its order, then the named baselines), one section per LiDAR
+//! profile.
 //!
 //! - Forecasting and detection, at 80 % and at 95 % recall (the second recomputed from each run's
 //!   `frames.jsonl`): from the `--ego sumo` runs, where the ego's motion does not depend on the predictor, so
@@ -15,8 +16,13 @@ use std::fmt::Write as _;
 
 use crate::cmd_sweep::RunRow;
 
-/// Table III's rows, then the baselines: (predictor, name in the table).
-const ORDER: [(&str, &str); 8] = [
+/// Table I's baselines, Table III's rows, then the named baselines: (predictor, name in the table).
+const ORDER: [(&str, &str); 13] = [
+    ("d+t+cv", "D+T+CV"),
+    ("d+t+ctrv", "D+T+CTRV"),
+    ("e2e-slstm", "E2E S-LSTM"),
+    ("e2e-csp", "E2E CSP"),
+    ("e2e-carnet", "E2E CAR-Net"),
     ("mlp", "MLP"),
     ("mlp-rroi", "MLP+RRoI"),
     ("gnn", "GNN"),
@@ -48,7 +54,7 @@ fn predictors(rows: &[RunRow]) -> Vec<(String, String)> {
 pub fn markdown(suite: &str, rows: &[RunRow]) -> String {
     let ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
     let failed = rows.len() - ok.len();
-    let mut md = format!("# {suite}: Table III on our scenarios\n\n");
+    let mut md = format!("# {suite}: Tables I and III on our scenarios\n\n");
     let scenarios: BTreeSet<&str> = ok.iter().map(|r| r.key.scenario.as_str()).collect();
     let seeds: BTreeSet<u64> = ok.iter().map(|r| r.key.seed).collect();
     let _ = writeln!(

@@ -74,7 +74,7 @@ fn builtin(name: &str) -> Option<Suite> {
             name: "benchmark".into(),
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid"]),
             seeds: vec![1, 2, 3],
-            predictors: s(&["spagnn", "mlp", "mlp-rroi", "gnn", "gnn-global-boxes", "gnn-relative-boxes", "const-velocity", "oracle"]),
+            predictors: s(&["spagnn", "mlp", "mlp-rroi", "gnn", "gnn-global-boxes", "gnn-relative-boxes", "d+t+cv", "d+t+ctrv", "e2e-slstm", "e2e-csp", "e2e-carnet", "const-velocity", "oracle"]),
             lidar: s(&["hdl64", "hdl32"]),
             ego: s(&["sumo", "yield"]),
             frames: None,
@@ -620,7 +620,7 @@ mod tests {
     fn shards_partition_the_suite() {
         let suite = builtin("benchmark").unwrap();
         let all = runs(&suite);
-        assert_eq!(all.len(), 6 * 3 * 8 * 2 * 2);
+        assert_eq!(all.len(), 6 * 3 * 13 * 2 * 2);
         let mut seen = Vec::new();
         for k in 0..7 {
             seen.extend(all.iter().enumerate().filter(|(i, _)| i % 7 == k).map(|(_, r)| r.clone()));
