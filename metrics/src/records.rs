@@ -139,6 +139,20 @@ pub struct ForecastStep {
     pub kappa: f64,
 }
 
+/// Parses the bytes of a `frames.jsonl` (one [`FrameRecord`] per line; blank lines skipped). The error names
+/// the line (from 1) and what is wrong with it.
+pub fn parse_frames_jsonl(bytes: &[u8]) -> Result<Vec<FrameRecord>, String> {
+    let mut frames = Vec::new();
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = std::str::from_utf8(line).map_err(|_| format!("line {}: not readable as UTF-8 text", i + 1))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        frames.push(serde_json::from_str(line).map_err(|e| format!("line {}: {e}", i + 1))?);
+    }
+    Ok(frames)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,18 +186,4 @@ mod tests {
         let o = OrientedBox::from(&b);
         assert_eq!((o.x, o.y, o.heading, o.length, o.width, o.height), (1.0, 2.0, 0.3, 4.0, 2.0, 0.0));
     }
-}
-
-/// Parses the bytes of a `frames.jsonl` (one [`FrameRecord`] per line; blank lines skipped). The error names
-/// the line (from 1) and what is wrong with it.
-pub fn parse_frames_jsonl(bytes: &[u8]) -> Result<Vec<FrameRecord>, String> {
-    let mut frames = Vec::new();
-    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
-        let line = std::str::from_utf8(line).map_err(|_| format!("line {}: not readable as UTF-8 text", i + 1))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        frames.push(serde_json::from_str(line).map_err(|e| format!("line {}: {e}", i + 1))?);
-    }
-    Ok(frames)
 }

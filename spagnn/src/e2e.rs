@@ -243,8 +243,8 @@ mod tests {
 
     fn features(n: usize, c: usize, seed: f32) -> (Tensor<2>, Tensor<4>) {
         let d = device();
-        let f: Vec<f32> = (0..n * c).map(|i| ((i as f32 * 0.37 + seed).sin())).collect();
-        let m: Vec<f32> = (0..n * c * 9).map(|i| ((i as f32 * 0.11 + seed).cos())).collect();
+        let f: Vec<f32> = (0..n * c).map(|i| (i as f32 * 0.37 + seed).sin()).collect();
+        let m: Vec<f32> = (0..n * c * 9).map(|i| (i as f32 * 0.11 + seed).cos()).collect();
         (Tensor::<2>::from_data(TensorData::new(f, [n, c]), &d), Tensor::<4>::from_data(TensorData::new(m, [n, c, 3, 3]), &d))
     }
 
