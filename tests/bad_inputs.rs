@@ -3,7 +3,6 @@
 //! code, a message with every listed phrase, no panic, and leave its output folder as it found it (nothing
 //! that looks like a finished output).
 
-use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::fs;
 use std::os::unix::ffi::OsStringExt;
@@ -13,7 +12,7 @@ use std::sync::OnceLock;
 
 use serde::Deserialize;
 
-use crate::util::{harness, ok, repo, scratch};
+use crate::util::{files_under, harness, ok, repo, scratch};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -84,23 +83,6 @@ fn copy_dir(from: &Path, to: &Path) {
             fs::copy(&p, to.join(e.file_name())).expect("copy");
         }
     }
-}
-
-/// Every file under `root` with its bytes (empty folders do not count: they look like nothing).
-fn snapshot(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).into_iter().flatten().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(p.strip_prefix(root).expect("under root").to_path_buf(), fs::read(&p).unwrap_or_default());
-            }
-        }
-    }
-    out
 }
 
 /// A folder nobody may write into: a read-only tmpfs when we may mount one (root), else a folder without
@@ -174,7 +156,7 @@ fn run_case(dir: &Path) -> Result<(), String> {
         }
     }
     let readonly = case.args.iter().any(|a| a.contains("{readonly}")).then(|| ReadOnly::new(&out));
-    let before = snapshot(&out);
+    let before = files_under(&out);
     let args: Vec<OsString> = case
         .args
         .iter()
@@ -218,7 +200,7 @@ fn run_case(dir: &Path) -> Result<(), String> {
         }
     }
     drop(readonly);
-    let after = snapshot(&out);
+    let after = files_under(&out);
     let added: Vec<_> = after.iter().filter(|(p, b)| before.get(*p) != Some(*b)).map(|(p, _)| p.display().to_string()).collect();
     if !added.is_empty() {
         problems.push(format!("left behind: {}", added.join(", ")));

@@ -1,6 +1,6 @@
 //! Same scenario and seed: byte-identical traces; another seed: a different one.
 
-use crate::util::{harness_cmd, ok, record, scratch};
+use crate::util::{files_under, harness_cmd, ok, record, scratch};
 
 fn assert_deterministic(scenario: &str, frames: u64) {
     let dir = scratch(&format!("determinism_{scenario}"));
@@ -24,24 +24,6 @@ fn highway_env_same_seed_same_bytes() {
     assert_deterministic("hwenv_highway", 60);
 }
 
-/// Every file under `root`, relative path -> bytes.
-fn tree(root: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
-    let mut out = std::collections::BTreeMap::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).expect("read dir").flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(root).expect("under root").to_string_lossy().into_owned();
-                out.insert(rel, std::fs::read(&p).expect("read file"));
-            }
-        }
-    }
-    out
-}
-
 /// The same sweep with `--jobs 1`, with `--jobs 2`, and again with `--jobs 2`, under 1, 3 and the default
 /// number of model threads: byte-identical runs, summaries and tables (only `resources.json`, the memory and
 /// wall time, differs).
@@ -60,16 +42,16 @@ fn a_sweep_is_byte_identical_across_jobs_threads_and_repeats() {
         };
         let out = ok(cmd.output().expect("start harness"), &format!("sweep {name}"));
         assert!(String::from_utf8_lossy(&out.stdout).contains("6 runs, 6 ok, 0 failed"), "{}", String::from_utf8_lossy(&out.stdout));
-        let mut t = tree(&results.join("det"));
-        assert!(t.remove("resources.json").is_some(), "{name}: resources.json written");
+        let mut t = files_under(&results.join("det"));
+        assert!(t.remove(std::path::Path::new("resources.json")).is_some(), "{name}: resources.json written");
         trees.push(t);
     }
-    let files: Vec<&String> = trees[0].keys().collect();
-    assert!(files.iter().filter(|f| f.ends_with("frames.jsonl")).count() == 6 && files.contains(&&"summary.json".to_string()), "{files:?}");
+    let files: Vec<&std::path::PathBuf> = trees[0].keys().collect();
+    assert!(files.iter().filter(|f| f.ends_with("frames.jsonl")).count() == 6 && trees[0].contains_key(std::path::Path::new("summary.json")), "{files:?}");
     for (name, t) in ["b (--jobs 2, 3 threads)", "c (--jobs 2 again)"].iter().zip(&trees[1..]) {
         assert_eq!(t.keys().collect::<Vec<_>>(), files, "{name}: other files");
         for (f, bytes) in &trees[0] {
-            assert!(&t[f] == bytes, "{name}: {f} differs from the --jobs 1 run");
+            assert!(&t[f] == bytes, "{name}: {} differs from the --jobs 1 run", f.display());
         }
     }
 }

@@ -61,3 +61,20 @@ pub fn read_frames(trace: &Path) -> Vec<serde_json::Value> {
         .map(|l| serde_json::from_str(l).expect("frame is JSON"))
         .collect()
 }
+
+/// Every file under `root` (relative path -> bytes); empty folders do not count.
+pub fn files_under(root: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(p.strip_prefix(root).expect("under root").to_path_buf(), std::fs::read(&p).unwrap_or_default());
+            }
+        }
+    }
+    out
+}

@@ -27,7 +27,7 @@ impl TrackPredictor {
     pub fn step(&mut self, detections: &[DetectionRecord]) -> Vec<DetectionRecord> {
         let meas: Vec<Measurement> = detections
             .iter()
-            .map(|d| Measurement { bbox: scene::OrientedBox { x: d.bbox.x, y: d.bbox.y, heading: d.bbox.heading, length: d.bbox.length, width: d.bbox.width, height: 0.0 }, score: d.score })
+            .map(|d| Measurement { bbox: d.bbox.to_oriented_box(), score: d.score })
             .collect();
         self.tracker.step(0.1, &meas);
         self.tracker

@@ -205,27 +205,34 @@ impl Imm {
         combine(&self.models, &self.mu)
     }
 
-    /// Mixes, predicts each model `dt` ahead, and (with a measurement) updates them and their probabilities.
-    pub fn step(&mut self, dt: f64, z: Option<&Meas>, noise: &Noise) {
+    /// Mixes and predicts each model `dt` ahead; the model probabilities become the predicted ones.
+    pub fn predict(&mut self, dt: f64, noise: &Noise) {
         let pi = [[noise.stay, 1.0 - noise.stay], [1.0 - noise.stay, noise.stay]];
         let c: [f64; 2] = std::array::from_fn(|j| (0..2).map(|i| pi[i][j] * self.mu[i]).sum::<f64>().max(1e-300));
         let mixed: [Estimate; 2] = std::array::from_fn(|j| {
             let w: [f64; 2] = std::array::from_fn(|i| pi[i][j] * self.mu[i] / c[j]);
             combine(&self.models, &w)
         });
-        let predicted: [Estimate; 2] = std::array::from_fn(|j| mixed[j].predict(MOTIONS[j], dt, noise));
-        match z {
-            None => {
-                self.models = predicted;
-                self.mu = c;
-            }
-            Some(z) => {
-                let upd: [(Estimate, f64); 2] = std::array::from_fn(|j| predicted[j].update(z, noise));
-                let total: f64 = (0..2).map(|j| upd[j].1 * c[j]).sum();
-                self.mu = if total > 1e-300 { std::array::from_fn(|j| upd[j].1 * c[j] / total) } else { c };
-                let [(a, _), (b, _)] = upd;
-                self.models = [a, b];
-            }
+        self.models = std::array::from_fn(|j| mixed[j].predict(MOTIONS[j], dt, noise));
+        self.mu = c;
+    }
+
+    /// Updates the (predicted) models with a measurement, and their probabilities by its likelihoods.
+    pub fn update(&mut self, z: &Meas, noise: &Noise) {
+        let upd: [(Estimate, f64); 2] = std::array::from_fn(|j| self.models[j].update(z, noise));
+        let total: f64 = (0..2).map(|j| upd[j].1 * self.mu[j]).sum();
+        if total > 1e-300 {
+            self.mu = std::array::from_fn(|j| upd[j].1 * self.mu[j] / total);
+        }
+        let [(a, _), (b, _)] = upd;
+        self.models = [a, b];
+    }
+
+    /// One cycle: [`Imm::predict`], then [`Imm::update`] when there is a measurement.
+    pub fn step(&mut self, dt: f64, z: Option<&Meas>, noise: &Noise) {
+        self.predict(dt, noise);
+        if let Some(z) = z {
+            self.update(z, noise);
         }
     }
 }

@@ -72,6 +72,15 @@ impl Track {
         let x = self.imm.combined().x;
         OrientedBox { x: x[0], y: x[1], heading: x[2], length: self.size.0, width: self.size.1, height: 0.0 }
     }
+
+    /// Records its combined pose in the 1 s history.
+    fn remember(&mut self) {
+        let b = self.bbox();
+        self.history.push((b.x, b.y, b.heading));
+        if self.history.len() > 10 {
+            self.history.remove(0);
+        }
+    }
 }
 
 /// One forecast step: the mean position, its covariance and the heading.
@@ -114,22 +123,16 @@ impl Tracker {
     /// One cycle: predict every track `dt` seconds, match the detections, update, manage.
     pub fn step(&mut self, dt: f64, detections: &[Measurement]) {
         let dets: Vec<&Measurement> = detections.iter().filter(|d| d.score >= self.cfg.min_score && d.score.is_finite()).collect();
-        // Predicted boxes: the filters one step ahead without a measurement, the real step below.
-        let predicted: Vec<OrientedBox> = self
-            .tracks
-            .iter()
-            .map(|t| {
-                let mut imm = t.imm.clone();
-                imm.step(dt, None, &self.cfg.noise);
-                let x = imm.combined().x;
-                OrientedBox { x: x[0], y: x[1], heading: x[2], length: t.size.0, width: t.size.1, height: 0.0 }
-            })
-            .collect();
+        // Every track predicted to now; the matched ones are updated below.
+        let noise = self.cfg.noise;
+        for t in &mut self.tracks {
+            t.imm.predict(dt, &noise);
+        }
+        let predicted: Vec<OrientedBox> = self.tracks.iter().map(Track::bbox).collect();
         let iou: Vec<Vec<f64>> = predicted.iter().map(|p| dets.iter().map(|d| scene::rotated_iou(p, &d.bbox)).collect()).collect();
         let cost: Vec<Vec<f64>> = iou.iter().map(|r| r.iter().map(|v| 1.0 - v).collect()).collect();
         let assignment = hungarian::assign(&cost);
         let mut used = vec![false; dets.len()];
-        let noise = self.cfg.noise;
         for (ti, track) in self.tracks.iter_mut().enumerate() {
             let m = assignment[ti].filter(|&di| iou[ti][di] >= self.cfg.min_iou);
             match m {
@@ -139,7 +142,7 @@ impl Tracker {
                     // The detector's heading may be off by half a turn: measure the one nearer the track's.
                     let pred_h = predicted[ti].heading;
                     let h = if wrap(d.bbox.heading - pred_h).abs() > std::f64::consts::FRAC_PI_2 { wrap(d.bbox.heading + std::f64::consts::PI) } else { d.bbox.heading };
-                    track.imm.step(dt, Some(&Meas::new(d.bbox.x, d.bbox.y, h)), &noise);
+                    track.imm.update(&Meas::new(d.bbox.x, d.bbox.y, h), &noise);
                     track.size = (0.7 * track.size.0 + 0.3 * d.bbox.length, 0.7 * track.size.1 + 0.3 * d.bbox.width);
                     track.hits += 1;
                     track.lost = 0;
@@ -149,16 +152,11 @@ impl Tracker {
                     }
                 }
                 None => {
-                    track.imm.step(dt, None, &noise);
                     track.hits = 0;
                     track.lost += 1;
                 }
             }
-            let x = track.imm.combined().x;
-            track.history.push((x[0], x[1], x[2]));
-            if track.history.len() > 10 {
-                track.history.remove(0);
-            }
+            track.remember();
         }
         let max_lost = self.cfg.max_lost;
         // A tentative track dies at its first miss; a confirmed one after max_lost.
