@@ -71,5 +71,5 @@ fn the_ci_suite_matches_its_committed_baseline() {
     let baseline = crate::util::repo().join("results/baselines/ci.json");
     let out = harness(&["sweep", "--suite", "ci", "--results", dir.to_str().expect("utf-8"), "--jobs", "2", "--baseline", baseline.to_str().expect("utf-8"), "--tolerance", "1e-6"]);
     assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("16 runs, 16 ok, 0 failed"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("24 runs, 24 ok, 0 failed"));
 }

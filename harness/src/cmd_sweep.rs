@@ -64,7 +64,9 @@ fn builtin(name: &str) -> Option<Suite> {
             name: "ci".into(),
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge"]),
             seeds: vec![1],
-            predictors: s(&["const-velocity", "oracle"]),
+            // The shipped model (`models/spagnn_cpu`) beside the two baselines: CI guards its metrics and the
+            // closed loop it drives, bit for bit.
+            predictors: s(&["spagnn", "const-velocity", "oracle"]),
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
             frames: Some(300),

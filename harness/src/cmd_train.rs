@@ -227,6 +227,21 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             eprintln!("warning: {} was trained on a training set whose manifest differs from {}", a.out.display(), a.data.display());
         }
         eprintln!("train: resuming {} at iteration {}{}", a.out.display(), t.iteration, if t.fresh_optimizer { " with a fresh Adam state (the checkpoint holds weights only)" } else { "" });
+        let mut t = t;
+        // The provenance: every command that trained this checkpoint, one per line.
+        if t.state.command.lines().last() != Some(command.as_str()) {
+            t.state.command = if t.state.command.is_empty() { command.clone() } else { format!("{}\n{command}", t.state.command) };
+        }
+        if let Some(lr) = a.base_lr {
+            // A step decay: the new rate is saved in config.json with the next checkpoint, so a later resume
+            // keeps it; the command that changed it is recorded in state.json's `command`.
+            if !(lr.is_finite() && lr > 0.0) {
+                bail!("--base-lr {lr}: must be a positive number");
+            }
+            eprintln!("train: base learning rate {:.3e} -> {lr:.3e} from iteration {}", t.config.train.base_lr, t.iteration);
+            t.config.train.base_lr = lr;
+            t.config.validate()?;
+        }
         t
     } else {
         if has_checkpoint {
