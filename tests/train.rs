@@ -41,7 +41,12 @@ fn the_model_overfits_two_recorded_frames() {
     // Refused without --resume, continued with it.
     let again = run("150", &[]);
     assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--resume"), "{}", String::from_utf8_lossy(&again.stderr));
-    ok(run("150", &["--resume"]), "train --resume to 150");
+    ok(run("150", &["--resume", "--base-lr", "2e-5"]), "train --resume to 150 at a lower rate");
+    let config: serde_json::Value = serde_json::from_slice(&fs::read(model.join("config.json")).expect("config.json")).expect("config JSON");
+    assert_eq!(config["train"]["base_lr"].as_f64(), Some(2e-5), "the new rate is kept in the checkpoint: {config}");
+    let state: serde_json::Value = serde_json::from_slice(&fs::read(model.join("state.json")).expect("state.json")).expect("state JSON");
+    let commands: Vec<&str> = state["command"].as_str().expect("command").lines().collect();
+    assert!(commands.len() == 2 && commands[1].contains("--base-lr 2e-5"), "both training commands recorded: {commands:?}");
     let h = history(&model);
     assert_eq!(h.len(), 150, "the resumed run kept the history");
     let (first, last) = (&h[..1], &h[h.len() - 10..]);
@@ -52,6 +57,17 @@ fn the_model_overfits_two_recorded_frames() {
     let metrics: serde_json::Value = serde_json::from_slice(&fs::read(model.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");
     let ap = metrics["report"]["detection"]["ap"]["0.5"].as_f64().expect("AP");
     assert!(ap >= 0.9, "AP at IoU 0.5 on the two training frames: {ap}\n{metrics}");
+    // `harness validate` scores the checkpoint on the same frames to the same report.
+    let val = dir.join("val");
+    ok(harness(&["validate", "--checkpoint", model.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--out", val.to_str().expect("utf-8")]), "validate");
+    let scored: serde_json::Value = serde_json::from_slice(&fs::read(val.join("metrics.json")).expect("validate's metrics.json")).expect("metrics JSON");
+    assert_eq!(scored, metrics["report"], "validate and train's last validation disagree");
+    for f in ["frames.jsonl", "validation.json", "pr_curve.png"] {
+        assert!(val.join(f).is_file(), "validate wrote no {f}");
+    }
+    // The set has no val split: refused in words.
+    let none = harness(&["validate", "--checkpoint", model.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--out", dir.join("val2").to_str().expect("utf-8")]);
+    assert!(!none.status.success() && String::from_utf8_lossy(&none.stderr).contains("no frames to score"), "{}", String::from_utf8_lossy(&none.stderr));
     for f in ["config.json", "model.bpk", "optimizer.bpk", "state.json", "loss_curve.png", "grid.json"] {
         assert!(model.join(f).is_file(), "{f} missing");
     }

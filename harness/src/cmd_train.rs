@@ -90,6 +90,90 @@ pub struct TrainArgs {
     only: Option<PathBuf>,
 }
 
+/// `harness validate` arguments.
+#[derive(Args, Debug)]
+pub struct ValidateArgs {
+    /// The checkpoint folder (made by `harness train`).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// A `generate` set on the checkpoint's grid (any LiDAR: a 64-beam model on a 32-beam set is fine).
+    #[arg(long)]
+    data: PathBuf,
+    /// Frames of the val split, in 60-frame windows spread over it (as `train` validates).
+    #[arg(long, default_value_t = 240)]
+    val_frames: usize,
+    /// Score these sample ids (a file, one per line) instead of the val split.
+    #[arg(long)]
+    val_ids: Option<PathBuf>,
+    /// Output folder (created): `frames.jsonl`, `metrics.json` and its plots, `validation.json` (provenance).
+    #[arg(long)]
+    out: PathBuf,
+    /// Compute backend (as `train`).
+    #[arg(long)]
+    backend: Option<String>,
+}
+
+/// `harness validate`: scores a checkpoint on a training set's held-out frames, as `train` validates.
+pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
+    if a.val_frames == 0 {
+        bail!("--val-frames 0: nothing to score");
+    }
+    let set = TrainSet::open(&a.data)?;
+    let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
+    let loaded = spagnn::checkpoint::load(&a.checkpoint, &device, false).with_context(|| format!("loading the checkpoint {}", a.checkpoint.display()))?;
+    loaded.config.check_input(&set.input).with_context(|| format!("checkpoint {} on {}", a.checkpoint.display(), a.data.display()))?;
+    let labelled = |id: &str| std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false);
+    let ids = match &a.val_ids {
+        Some(f) => read_ids(f)?,
+        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, labelled),
+    };
+    if ids.is_empty() {
+        bail!("{}: no frames to score (the val split is empty)", a.data.display());
+    }
+    eprintln!("validate: {} on {} val frames of {} ({compute} backend)", a.checkpoint.display(), ids.len(), a.data.display());
+    let (report, frames) = validate(&loaded.model, &loaded.config, &set, &ids, &device)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let mut jsonl = Vec::new();
+    for f in &frames {
+        serde_json::to_writer(&mut jsonl, f)?;
+        jsonl.push(b'\n');
+    }
+    let frames_path = a.out.join("frames.jsonl");
+    spagnn::checkpoint::write_atomic(&frames_path, &jsonl)?;
+    crate::cmd_eval::eval_to(&frames_path, metrics::EvalConfig::default().recall, &a.out.join("metrics.json"), true)?;
+    let provenance = serde_json::json!({
+        "checkpoint": a.checkpoint.display().to_string(),
+        "model_sha256": loaded.model_sha256,
+        "data": a.data.display().to_string(),
+        "data_manifest_sha256": file_sha256(&a.data.join("manifest.json"))?,
+        "validation_frames": ids.len(),
+        "first_id": ids.first(),
+        "last_id": ids.last(),
+    });
+    spagnn::checkpoint::write_atomic(&a.out.join("validation.json"), &crate::results::to_json(&provenance)?)?;
+    println!(
+        "AP 0.5 {:.3} / 0.7 {:.3}, recall {:.2} at score {:.2}; L2 0/1/3 s {:.0}/{:.0}/{:.0} cm; heading 0/1/3 s {:.1}/{:.1}/{:.1} deg; collisions 0-1/0-3 s {:.1}/{:.1} per mille",
+        report.detection.ap.iou_0_5,
+        report.detection.ap.iou_0_7,
+        report.operating_point.achieved_recall,
+        report.operating_point.score_threshold,
+        report.forecast.l2_cm.at_0s,
+        report.forecast.l2_cm.at_1s,
+        report.forecast.l2_cm.at_3s,
+        report.forecast.heading_deg.at_0s,
+        report.forecast.heading_deg.at_1s,
+        report.forecast.heading_deg.at_3s,
+        report.collision_permille.within_1s,
+        report.collision_permille.within_3s,
+    );
+    Ok(())
+}
+
+/// Sample ids, one per line.
+fn read_ids(f: &Path) -> Result<Vec<String>> {
+    Ok(std::fs::read_to_string(f).with_context(|| format!("--val-ids {}", f.display()))?.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect())
+}
+
 fn file_sha256(path: &Path) -> Result<String> {
     Ok(sha256_hex(&std::fs::read(path).with_context(|| format!("reading {}", path.display()))?))
 }
@@ -209,7 +293,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         bail!("{}: the train split is empty", a.data.display());
     }
     let val_ids = match &a.val_ids {
-        Some(f) => std::fs::read_to_string(f).with_context(|| format!("--val-ids {}", f.display()))?.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect(),
+        Some(f) => read_ids(f)?,
         None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false)),
     };
     let manifest_sha = file_sha256(&a.data.join("manifest.json"))?;

@@ -58,6 +58,8 @@ enum Command {
     Merge(cmd_sweep::MergeArgs),
     /// Train the model on a training set, checkpointing as it goes (resumable).
     Train(cmd_train::TrainArgs),
+    /// Score a checkpoint on a training set's held-out frames (frames.jsonl, metrics.json and plots).
+    Validate(cmd_train::ValidateArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Benchmarks, each beside its peer, printing both and the ratio.
@@ -76,6 +78,7 @@ fn main() -> ExitCode {
         Command::Render(a) => cmd_render::render(&a),
         Command::Inspect(a) => cmd_record::inspect(&a),
         Command::Train(a) => cmd_train::train(&a),
+        Command::Validate(a) => cmd_train::validate_checkpoint(&a),
         Command::Sweep(a) => cmd_sweep::sweep(&a),
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),
