@@ -232,11 +232,11 @@ mod tests {
         let plain = Device::flex();
         let logits = |m: &Spagnn| {
             let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
-            m.header(l, mp).logits.into_data().convert::<f32>().to_vec::<f32>().unwrap()
+            m.header(l, mp).logits.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
         };
         let states = |m: &Spagnn| {
             let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
-            m.forecast_states(m.header(l, mp).features, &[s.actors[0].bbox]).into_data().convert::<f32>().to_vec::<f32>().unwrap()
+            m.forecast_states(m.header(l, mp).features, &[s.actors[0].bbox]).into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
         };
         let mut b = Trainer::with_backbone_of(cfg.clone(), &device, &dir).unwrap();
         let before = logits(&b.inference_model());
