@@ -122,10 +122,9 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
     let loaded = spagnn::checkpoint::load(&a.checkpoint, &device, false).with_context(|| format!("loading the checkpoint {}", a.checkpoint.display()))?;
     loaded.config.check_input(&set.input).with_context(|| format!("checkpoint {} on {}", a.checkpoint.display(), a.data.display()))?;
-    let labelled = |id: &str| std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false);
     let ids = match &a.val_ids {
         Some(f) => read_ids(f)?,
-        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, labelled),
+        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| has_labels(&a.data, id)),
     };
     if ids.is_empty() {
         bail!("{}: no frames to score (the val split is empty)", a.data.display());
@@ -167,6 +166,11 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
         report.collision_permille.within_3s,
     );
     Ok(())
+}
+
+/// Whether sample `id` of the set in `data` has at least one labelled actor.
+fn has_labels(data: &Path, id: &str) -> bool {
+    std::fs::metadata(data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false)
 }
 
 /// Sample ids, one per line.
@@ -294,7 +298,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     }
     let val_ids = match &a.val_ids {
         Some(f) => read_ids(f)?,
-        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false)),
+        None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| has_labels(&a.data, id)),
     };
     let manifest_sha = file_sha256(&a.data.join("manifest.json"))?;
     let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
