@@ -1,6 +1,6 @@
-# The benchmark suite as a Kubernetes Indexed Job: 8 shards, each pod runs `harness sweep --shard K/8` with
+# The full benchmark suite (suites/benchmark_full.toml) as a Kubernetes Indexed Job: 8 shards, each pod runs `harness sweep --shard K/8` with
 # K = JOB_COMPLETION_INDEX (set by Kubernetes for Indexed Jobs), writing to a shared volume. Merge afterwards:
-#   harness merge /results/benchmark/summary.shard-*-of-8.json --out /results/benchmark
+#   harness merge /results/benchmark_full/summary.shard-*-of-8.json --out /results/benchmark_full
 # The image is any build of this repository with `cargo build` done and the venv created (`harness setup`).
 apiVersion: batch/v1
 kind: Job
@@ -20,7 +20,7 @@ spec:
           workingDir: /interplay
           command: ["/bin/sh", "-c"]
           args:
-            - ./target/debug/harness sweep --suite benchmark --shard "${JOB_COMPLETION_INDEX}/8" --results /results --resume --jobs 2
+            - ./target/debug/harness sweep --suite suites/benchmark_full.toml --shard "${JOB_COMPLETION_INDEX}/8" --results /results --resume --jobs 2
           resources:
             requests: {cpu: "2", memory: 4Gi}
             limits: {memory: 8Gi}

@@ -66,6 +66,17 @@ pub fn markdown(suite: &str, rows: &[RunRow]) -> String {
     );
     let lidars: BTreeSet<&str> = ok.iter().map(|r| r.key.lidar.as_str()).collect();
     let names = predictors(rows);
+    // Which weights each learned row ran (a stale checkpoint shows here, not only in the runs' run.json).
+    let mut models = String::new();
+    for (p, name) in &names {
+        let used: BTreeSet<&str> = ok.iter().filter(|r| &r.key.predictor == p).filter_map(|r| r.model.as_deref()).collect();
+        if !used.is_empty() {
+            let _ = writeln!(models, "- {name}: {}", used.into_iter().collect::<Vec<_>>().join("; "));
+        }
+    }
+    if !models.is_empty() {
+        let _ = writeln!(md, "Models:\n\n{models}");
+    }
     for lidar in lidars {
         let of = |p: &str, ego: &str| -> Vec<&RunRow> { ok.iter().copied().filter(|r| r.key.lidar == lidar && r.key.predictor == p && r.key.ego == ego).collect() };
         for (recall, prefix) in [(80, ""), (95, "recall_95.")] {
@@ -138,7 +149,7 @@ mod tests {
 
     fn row(predictor: &str, ego: &str, scenario: &str, l2: f64, coll: f64) -> RunRow {
         let metrics: BTreeMap<String, f64> = [("forecast.l2_cm.3s", l2), ("recall_95.forecast.l2_cm.3s", l2 * 2.0), ("ego.collisions", coll), ("ego.progress_m", 100.0)].into_iter().map(|(k, v)| (k.to_string(), v)).collect();
-        RunRow { key: RunKey { scenario: scenario.into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into(), ego: ego.into() }, status: "ok".into(), error: None, metrics, peak_rss_mib: None, wall_s: None }
+        RunRow { key: RunKey { scenario: scenario.into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into(), ego: ego.into() }, status: "ok".into(), error: None, metrics, model: None, peak_rss_mib: None, wall_s: None }
     }
 
     #[test]
@@ -151,7 +162,12 @@ mod tests {
             row("spagnn", "yield", "a", 999.0, 1.0),
             row("spagnn", "yield", "b", 999.0, 0.0),
         ];
+        let mut rows = rows;
+        rows[1].model = Some("models/x_cpu iteration 3 sha256 abc on flex".into());
+        rows[2].model = rows[1].model.clone();
         let md = markdown("t", &rows);
+        // The weights of each learned row, once each; none for the baselines.
+        assert!(md.contains("Models:\n\n- SpAGNN: models/x_cpu iteration 3 sha256 abc on flex\n\n"), "{md}");
         let (mlp, spagnn, oracle) = (md.find("| MLP |").unwrap(), md.find("| SpAGNN |").unwrap(), md.find("| oracle |").unwrap());
         assert!(mlp < spagnn && spagnn < oracle, "{md}");
         // The mean L2 at 3 s of the sumo runs, not the yield ones; twice that at 95 %.

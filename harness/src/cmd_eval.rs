@@ -49,11 +49,16 @@ pub fn eval_to(frames_path: &Path, recall: f64, out: &Path, with_plots: bool) ->
     }
     let cfg = EvalConfig { recall, ..EvalConfig::default() };
     let report = evaluate(&frames, &cfg).with_context(|| format!("scoring {}", frames_path.display()))?;
-    traffic::trace::write_atomic(out, &to_json(&report)?)?;
+    write_report(&frames, &report, &cfg, out, with_plots)
+}
+
+/// Writes `report` (of `frames` under `cfg`) to `out`, and with `with_plots` its three pictures beside it.
+pub fn write_report(frames: &[FrameRecord], report: &MetricsReport, cfg: &EvalConfig, out: &Path, with_plots: bool) -> Result<()> {
+    traffic::trace::write_atomic(out, &to_json(report)?)?;
     eprintln!("wrote {}", out.display());
     if with_plots {
         let plot_dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        for (name, png) in plots(&frames, &report, &cfg)? {
+        for (name, png) in plots(frames, report, cfg)? {
             let path = plot_dir.join(name);
             traffic::trace::write_atomic(&path, &png)?;
             eprintln!("wrote {}", path.display());

@@ -65,21 +65,26 @@ fn builtin(name: &str) -> Option<Suite> {
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge"]),
             seeds: vec![1],
             // The shipped model (`models/spagnn_cpu`) beside the two baselines: CI guards its metrics and the
-            // closed loop it drives, bit for bit.
+            // closed loop it drives, bit for bit. 150 frames (15 s) keep the suite a few minutes on 2 cores.
             predictors: s(&["spagnn", "const-velocity", "oracle"]),
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
-            frames: Some(300),
+            frames: Some(150),
             checkpoints: BTreeMap::new(),
         }),
+        // Tables I and III with the closed loop (results/BENCHMARK.md): every predictor, both LiDAR profiles, the
+        // forecast-aware ego (every metric is measured in the closed loop it drives), the held-out seed 1, 400
+        // frames (40 s: long enough for the ego to clear the junctions, 31-38 s in results/ego): 156 runs, about
+        // an hour on 2 cores with the libtorch build. `suites/benchmark_full.toml` is the larger form (seeds 1-3,
+        // both ego policies, full durations: 936 runs) for shards.
         "benchmark" => Some(Suite {
             name: "benchmark".into(),
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid"]),
-            seeds: vec![1, 2, 3],
+            seeds: vec![1],
             predictors: s(&["spagnn", "mlp", "mlp-rroi", "gnn", "gnn-global-boxes", "gnn-relative-boxes", "d+t+cv", "d+t+ctrv", "e2e-slstm", "e2e-csp", "e2e-carnet", "const-velocity", "oracle"]),
             lidar: s(&["hdl64", "hdl32"]),
-            ego: s(&["sumo", "yield"]),
-            frames: None,
+            ego: s(&["yield"]),
+            frames: Some(400),
             // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone.
             checkpoints: [("spagnn".to_string(), PathBuf::from("models/spagnn_stage2_cpu"))].into_iter().collect(),
         }),
@@ -146,6 +151,10 @@ pub struct RunRow {
     /// Its metrics, flattened (`detection.ap.0.7`, `forecast.l2_cm.3s`, ...).
     #[serde(default)]
     pub metrics: BTreeMap<String, f64>,
+    /// The model behind a learned predictor's run, from its `run.json`: checkpoint folder, iteration, the
+    /// weights' sha256 (first 12 digits) and the compute backend (absent for the named baselines).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<String>,
     /// Peak resident memory of its process, MiB (Linux; absent where unknown). Not in the summary (it varies
     /// from run to run, and summaries are byte-identical for the same suite): in `resources.json`.
     #[serde(skip)]
@@ -313,7 +322,7 @@ fn peak_rss_mib(status_path: &Path) -> Option<f64> {
 fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
     let exe = match std::env::current_exe() {
         Ok(e) => e,
-        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("locating the harness binary: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None, wall_s: None },
+        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("locating the harness binary: {e}")), metrics: BTreeMap::new(), model: None, peak_rss_mib: None, wall_s: None },
     };
     remove_stale_partials(runs_root, key);
     let started = std::time::Instant::now();
@@ -331,7 +340,7 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
     let child = cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn();
     let mut child = match child {
         Ok(c) => c,
-        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("starting harness scenario: {e}")), metrics: BTreeMap::new(), peak_rss_mib: None, wall_s: None },
+        Err(e) => return RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("starting harness scenario: {e}")), metrics: BTreeMap::new(), model: None, peak_rss_mib: None, wall_s: None },
     };
     let status_path = PathBuf::from(format!("/proc/{}/status", child.id()));
     let stderr = child.stderr.take();
@@ -355,12 +364,12 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
         Ok(s) if s.success() => {
             let dir = runs_root.join(scenario_name(&key.scenario)).join(key.run_id());
             match run_metrics(&dir) {
-                Ok(metrics) => RunRow { key: key.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: rss, wall_s },
-                Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{}: {e:#}", dir.display())), metrics: BTreeMap::new(), peak_rss_mib: rss, wall_s },
+                Ok((metrics, model)) => RunRow { key: key.clone(), status: "ok".into(), error: None, metrics, model, peak_rss_mib: rss, wall_s },
+                Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{}: {e:#}", dir.display())), metrics: BTreeMap::new(), model: None, peak_rss_mib: rss, wall_s },
             }
         }
-        Ok(s) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{s}: {}", tail(&err_text))), metrics: BTreeMap::new(), peak_rss_mib: rss, wall_s },
-        Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("waiting: {e}")), metrics: BTreeMap::new(), peak_rss_mib: rss, wall_s },
+        Ok(s) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("{s}: {}", tail(&err_text))), metrics: BTreeMap::new(), model: None, peak_rss_mib: rss, wall_s },
+        Err(e) => RunRow { key: key.clone(), status: "failed".into(), error: Some(format!("waiting: {e}")), metrics: BTreeMap::new(), model: None, peak_rss_mib: rss, wall_s },
     }
 }
 
@@ -376,8 +385,9 @@ fn scenario_name(s: &str) -> String {
 pub const SECOND_RECALL: f64 = 0.95;
 
 /// A finished run's metrics, flattened: its `metrics.json` (at the run's recall, 80 % by default) and, under
-/// `recall_95.`, the same report recomputed from its `frames.jsonl` at [`SECOND_RECALL`].
-fn run_metrics(dir: &Path) -> Result<BTreeMap<String, f64>> {
+/// `recall_95.`, the same report recomputed from its `frames.jsonl` at [`SECOND_RECALL`]; and the model it ran
+/// (see [`RunRow::model`]).
+fn run_metrics(dir: &Path) -> Result<(BTreeMap<String, f64>, Option<String>)> {
     let path = dir.join("metrics.json");
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?).with_context(|| path.display().to_string())?;
     let mut metrics = BTreeMap::new();
@@ -386,7 +396,20 @@ fn run_metrics(dir: &Path) -> Result<BTreeMap<String, f64>> {
     let cfg = metrics::EvalConfig { recall: SECOND_RECALL, ..metrics::EvalConfig::default() };
     let at = serde_json::to_value(metrics::evaluate(&frames, &cfg)?)?;
     flatten("recall_95", &at, &mut metrics);
-    Ok(metrics)
+    Ok((metrics, run_model(dir)))
+}
+
+/// `<checkpoint folder, from the repository root> iteration N sha256 <12 digits> on <backend>` from a run's `run.json`.
+fn run_model(dir: &Path) -> Option<String> {
+    let run: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("run.json")).ok()?).ok()?;
+    let ck = run.get("checkpoint")?;
+    let ck_dir = PathBuf::from(ck.get("dir")?.as_str()?);
+    let root = traffic::pyenv::project_root();
+    let name = ck_dir.strip_prefix(&root).unwrap_or(&ck_dir).display().to_string();
+    let sha = ck.get("sha256").and_then(serde_json::Value::as_str).unwrap_or_default();
+    let iteration = std::fs::read(ck_dir.join("state.json")).ok().and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok()).and_then(|v| v.get("iteration")?.as_u64());
+    let backend = run.get("backend").and_then(serde_json::Value::as_str).unwrap_or("?");
+    Some(format!("{name}{} sha256 {} on {backend}", iteration.map(|i| format!(" iteration {i}")).unwrap_or_default(), &sha[..sha.len().min(12)]))
 }
 
 /// Metrics in the tables, in order.
@@ -512,8 +535,8 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let mut rows: Vec<RunRow> = Vec::new();
     for k in mine.iter().filter(|k| !todo.contains(k)) {
         let path = runs_root.join(scenario_name(&k.scenario)).join(k.run_id()).join("metrics.json");
-        let metrics = run_metrics(path.parent().unwrap_or(&runs_root))?;
-        rows.push(RunRow { key: k.clone(), status: "ok".into(), error: None, metrics, peak_rss_mib: None, wall_s: None });
+        let (metrics, model) = run_metrics(path.parent().unwrap_or(&runs_root))?;
+        rows.push(RunRow { key: k.clone(), status: "ok".into(), error: None, metrics, model, peak_rss_mib: None, wall_s: None });
     }
     let queue = std::sync::Mutex::new(todo.into_iter());
     let results = std::sync::Mutex::new(Vec::new());
@@ -586,7 +609,13 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         eprintln!("merge: {} duplicate run(s) dropped (the same run in two shards)", before - rows.len());
     }
     write_summary(&a.out, "summary", &suite, &rows)?;
-    spagnn::checkpoint::write_atomic(&a.out.join("table.md"), crate::bench_table::markdown(&suite, &rows).as_bytes())?;
+    let table = crate::bench_table::markdown(&suite, &rows);
+    spagnn::checkpoint::write_atomic(&a.out.join("table.md"), table.as_bytes())?;
+    if suite == "benchmark" {
+        // As the unsharded sweep does: beside the suite's folder (`--out results/benchmark` -> results/BENCHMARK.md).
+        let root = a.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        spagnn::checkpoint::write_atomic(&root.join("BENCHMARK.md"), table.as_bytes())?;
+    }
     println!("merge: {} runs of suite {suite} into {}", rows.len(), a.out.join("summary.md").display());
     Ok(())
 }
@@ -601,6 +630,7 @@ mod tests {
             status: "ok".into(),
             error: None,
             metrics: BTreeMap::from([("forecast.l2_cm.3s".to_string(), l2)]),
+            model: None,
             peak_rss_mib: None,
             wall_s: None,
         }
@@ -622,7 +652,7 @@ mod tests {
     fn shards_partition_the_suite() {
         let suite = builtin("benchmark").unwrap();
         let all = runs(&suite);
-        assert_eq!(all.len(), 6 * 3 * 13 * 2 * 2);
+        assert_eq!(all.len(), 6 * 13 * 2);
         let mut seen = Vec::new();
         for k in 0..7 {
             seen.extend(all.iter().enumerate().filter(|(i, _)| i % 7 == k).map(|(_, r)| r.clone()));

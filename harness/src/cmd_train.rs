@@ -139,7 +139,8 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     }
     let frames_path = a.out.join("frames.jsonl");
     spagnn::checkpoint::write_atomic(&frames_path, &jsonl)?;
-    crate::cmd_eval::eval_to(&frames_path, metrics::EvalConfig::default().recall, &a.out.join("metrics.json"), true)?;
+    // The report printed below is the one written: scored once, by validate() with train's configuration.
+    crate::cmd_eval::write_report(&frames, &report, &EvalConfig::default(), &a.out.join("metrics.json"), true)?;
     let provenance = serde_json::json!({
         "checkpoint": a.checkpoint.display().to_string(),
         "model_sha256": loaded.model_sha256,
