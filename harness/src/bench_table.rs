@@ -15,6 +15,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use crate::cmd_sweep::RunRow;
+use crate::plot::{Chart, PALETTE, Series, render_chart};
 
 /// Table I's baselines, Table III's rows, then the named baselines: (predictor, name in the table).
 const ORDER: [(&str, &str); 13] = [
@@ -50,8 +51,41 @@ fn predictors(rows: &[RunRow]) -> Vec<(String, String)> {
     out
 }
 
-/// The tables as Markdown.
-pub fn markdown(suite: &str, rows: &[RunRow]) -> String {
+/// The runs a forecasting row is scored on: the `--ego sumo` runs, else the `--ego yield` ones.
+fn forecast_runs<'a>(ok: &[&'a RunRow], lidar: &str, predictor: &str) -> Vec<&'a RunRow> {
+    let of = |ego: &str| -> Vec<&'a RunRow> { ok.iter().copied().filter(|r| r.key.lidar == lidar && r.key.predictor == predictor && r.key.ego == ego).collect() };
+    let rs = of("sumo");
+    if rs.is_empty() { of("yield") } else { rs }
+}
+
+/// File name of a LiDAR profile's trade-off picture (see [`tradeoff_png`]).
+pub fn tradeoff_name(lidar: &str) -> String {
+    format!("tradeoff_{lidar}.png")
+}
+
+/// One LiDAR profile's trade-off as a picture: each predictor at (L2 at 3 s, collision rate 0-3 s), 80 % recall,
+/// the means of its table row (lower left is better). `None` when no predictor has both values.
+pub fn tradeoff_png(rows: &[RunRow], lidar: &str) -> Option<Vec<u8>> {
+    let ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
+    let series: Vec<Series> = predictors(rows)
+        .iter()
+        .enumerate()
+        .filter_map(|(i, (p, name))| {
+            let rs = forecast_runs(&ok, lidar, p);
+            let (x, y) = (mean(&rs, "forecast.l2_cm.3s")?, mean(&rs, "collision_permille.0-3s")?);
+            Some(Series { label: name.clone(), points: vec![(x / 100.0, y)], rgb: PALETTE[i % PALETTE.len()] })
+        })
+        .collect();
+    if series.is_empty() {
+        return None;
+    }
+    let chart = Chart { title: format!("{lidar}, 80 % recall: lower left is better"), x_label: "L2 at 3 s (m)".into(), y_label: "collisions 0-3 s (per mille)".into(), x_range: None, y_range: None, series, scatter: true };
+    render_chart(&chart).ok()
+}
+
+/// The tables as Markdown; with `pictures`, each LiDAR section shows its trade-off picture from that folder
+/// (relative to where the Markdown file is written, e.g. `""` beside it or `"benchmark/"`).
+pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>) -> String {
     let ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
     let failed = rows.len() - ok.len();
     let mut md = format!("# {suite}: Tables I and III on our scenarios\n\n");
@@ -79,15 +113,15 @@ pub fn markdown(suite: &str, rows: &[RunRow]) -> String {
     }
     for lidar in lidars {
         let of = |p: &str, ego: &str| -> Vec<&RunRow> { ok.iter().copied().filter(|r| r.key.lidar == lidar && r.key.predictor == p && r.key.ego == ego).collect() };
+        if let Some(dir) = pictures.filter(|_| tradeoff_png(rows, lidar).is_some()) {
+            let _ = writeln!(md, "## {lidar}: forecasting error against collisions\n\n![{lidar} trade-off]({dir}{})\n", tradeoff_name(lidar));
+        }
         for (recall, prefix) in [(80, ""), (95, "recall_95.")] {
             let _ = writeln!(md, "## {lidar}, {recall} % recall: detection and forecasting\n");
             md.push_str("| predictor | runs | recall | AP 0.5 | AP 0.7 | coll 0-1 s (per mille) | coll 0-3 s (per mille) | L2 0 s (cm) | L2 1 s | L2 3 s | heading 0 s (deg) | heading 1 s | heading 3 s | NLL 3 s | entropy 3 s |\n");
             md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
             for (p, name) in &names {
-                let mut rs = of(p, "sumo");
-                if rs.is_empty() {
-                    rs = of(p, "yield");
-                }
+                let rs = forecast_runs(&ok, lidar, p);
                 if rs.is_empty() {
                     continue;
                 }
@@ -148,7 +182,7 @@ mod tests {
     use std::collections::BTreeMap;
 
     fn row(predictor: &str, ego: &str, scenario: &str, l2: f64, coll: f64) -> RunRow {
-        let metrics: BTreeMap<String, f64> = [("forecast.l2_cm.3s", l2), ("recall_95.forecast.l2_cm.3s", l2 * 2.0), ("ego.collisions", coll), ("ego.progress_m", 100.0)].into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        let metrics: BTreeMap<String, f64> = [("forecast.l2_cm.3s", l2), ("recall_95.forecast.l2_cm.3s", l2 * 2.0), ("ego.collisions", coll), ("ego.progress_m", 100.0), ("collision_permille.0-3s", 10.0)].into_iter().map(|(k, v)| (k.to_string(), v)).collect();
         RunRow { key: RunKey { scenario: scenario.into(), seed: 1, predictor: predictor.into(), lidar: "hdl64".into(), ego: ego.into() }, status: "ok".into(), error: None, metrics, model: None, peak_rss_mib: None, wall_s: None }
     }
 
@@ -165,14 +199,17 @@ mod tests {
         let mut rows = rows;
         rows[1].model = Some("models/x_cpu iteration 3 sha256 abc on flex".into());
         rows[2].model = rows[1].model.clone();
-        let md = markdown("t", &rows);
+        let md = markdown("t", &rows, Some("p/"));
         // The weights of each learned row, once each; none for the baselines.
         assert!(md.contains("Models:\n\n- SpAGNN: models/x_cpu iteration 3 sha256 abc on flex\n\n"), "{md}");
         let (mlp, spagnn, oracle) = (md.find("| MLP |").unwrap(), md.find("| SpAGNN |").unwrap(), md.find("| oracle |").unwrap());
         assert!(mlp < spagnn && spagnn < oracle, "{md}");
         // The mean L2 at 3 s of the sumo runs, not the yield ones; twice that at 95 %.
-        assert!(md.contains("| SpAGNN | 2 | - | - | - | - | - | - | - | 200 |"), "{md}");
+        assert!(md.contains("| SpAGNN | 2 | - | - | - | - | 10.0 | - | - | 200 |"), "{md}");
         assert!(md.contains("| SpAGNN | 2 | - | - | - | - | - | - | - | 400 |"), "{md}");
+        // The picture of each LiDAR profile, linked from its folder; it draws.
+        assert!(md.contains("![hdl64 trade-off](p/tradeoff_hdl64.png)"), "{md}");
+        assert!(tradeoff_png(&rows, "hdl64").is_some() && tradeoff_png(&rows, "hdl32").is_none());
         // The closed loop: one collision over two runs.
         assert!(md.contains("| SpAGNN | 2 | 1 | 1 | 100 | 0 | - | - |"), "{md}");
     }

@@ -81,6 +81,7 @@ pub fn plots(frames: &[FrameRecord], report: &MetricsReport, cfg: &EvalConfig) -
         x_range: Some((0.0, 1.0)),
         y_range: Some((0.0, 1.0)),
         series: vec![pr(0.5, PALETTE[0])?, pr(0.7, PALETTE[1])?],
+        scatter: false,
     };
     out.push(("pr_curve.png", render_chart(&chart).map_err(anyhow::Error::msg)?));
     let (mut c1, mut c3) = (Vec::new(), Vec::new());
@@ -98,6 +99,7 @@ pub fn plots(frames: &[FrameRecord], report: &MetricsReport, cfg: &EvalConfig) -
         x_range: Some((0.5, 1.0)),
         y_range: None,
         series: vec![Series { label: "0-1 s".into(), points: c1, rgb: PALETTE[0] }, Series { label: "0-3 s".into(), points: c3, rgb: PALETTE[1] }],
+        scatter: false,
     };
     out.push(("collision_vs_recall.png", render_chart(&chart).map_err(anyhow::Error::msg)?));
     let l2 = &report.forecast.l2_cm;
@@ -108,6 +110,7 @@ pub fn plots(frames: &[FrameRecord], report: &MetricsReport, cfg: &EvalConfig) -
         x_range: Some((0.0, 3.0)),
         y_range: None,
         series: vec![Series { label: "centroid".into(), points: vec![(0.0, l2.at_0s), (1.0, l2.at_1s), (3.0, l2.at_3s)], rgb: PALETTE[2] }],
+        scatter: false,
     };
     out.push(("l2_vs_horizon.png", render_chart(&chart).map_err(anyhow::Error::msg)?));
     Ok(out)

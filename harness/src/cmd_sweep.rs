@@ -73,10 +73,10 @@ fn builtin(name: &str) -> Option<Suite> {
             checkpoints: BTreeMap::new(),
         }),
         // Tables I and III with the closed loop (results/BENCHMARK.md): every predictor, both LiDAR profiles, the
-        // forecast-aware ego (every metric is measured in the closed loop it drives), the held-out seed 1, 400
-        // frames (40 s: long enough for the ego to clear the junctions, 31-38 s in results/ego): 156 runs, about
-        // an hour on 2 cores with the libtorch build. `suites/benchmark_full.toml` is the larger form (seeds 1-3,
-        // both ego policies, full durations: 936 runs) for shards.
+        // forecast-aware ego (every metric is measured in the closed loop it drives), the held-out seed 1, 300
+        // frames: 156 runs, about 40 minutes on 2 cores with the libtorch build. 30 s is shorter than the egos
+        // need to clear the junctions (31-38 s in results/ego): `suites/benchmark_full.toml` is the full form
+        // (seeds 1-3, both ego policies, full 60 s durations: 936 runs) for shards.
         "benchmark" => Some(Suite {
             name: "benchmark".into(),
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid"]),
@@ -84,7 +84,7 @@ fn builtin(name: &str) -> Option<Suite> {
             predictors: s(&["spagnn", "mlp", "mlp-rroi", "gnn", "gnn-global-boxes", "gnn-relative-boxes", "d+t+cv", "d+t+ctrv", "e2e-slstm", "e2e-csp", "e2e-carnet", "const-velocity", "oracle"]),
             lidar: s(&["hdl64", "hdl32"]),
             ego: s(&["yield"]),
-            frames: Some(400),
+            frames: Some(300),
             // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone.
             checkpoints: [("spagnn".to_string(), PathBuf::from("models/spagnn_stage2_cpu"))].into_iter().collect(),
         }),
@@ -565,11 +565,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     write_summary(&out_dir, &stem, &suite.name, &rows)?;
     write_resources(&out_dir, &rows)?;
     if shard.is_none() {
-        let table = crate::bench_table::markdown(&suite.name, &rows);
-        spagnn::checkpoint::write_atomic(&out_dir.join("table.md"), table.as_bytes())?;
-        if suite.name == "benchmark" {
-            spagnn::checkpoint::write_atomic(&a.results.join("BENCHMARK.md"), table.as_bytes())?;
-        }
+        write_tables(&out_dir, &suite.name, &rows)?;
     }
     let failed = rows.iter().filter(|r| r.status != "ok").count();
     println!("sweep {}: {} runs, {} ok, {failed} failed; summary in {}", suite.name, rows.len(), rows.len() - failed, out_dir.join(format!("{stem}.md")).display());
@@ -585,6 +581,24 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     }
     if failed > 0 {
         bail!("{failed} run(s) failed (listed in the summary)");
+    }
+    Ok(())
+}
+
+/// A suite folder's `table.md` and trade-off pictures; for `benchmark`, also `BENCHMARK.md` beside the folder
+/// (`results/benchmark` -> `results/BENCHMARK.md`).
+fn write_tables(dir: &Path, suite: &str, rows: &[RunRow]) -> Result<()> {
+    let lidars: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.key.lidar.as_str()).collect();
+    for lidar in lidars {
+        if let Some(png) = crate::bench_table::tradeoff_png(rows, lidar) {
+            spagnn::checkpoint::write_atomic(&dir.join(crate::bench_table::tradeoff_name(lidar)), &png)?;
+        }
+    }
+    spagnn::checkpoint::write_atomic(&dir.join("table.md"), crate::bench_table::markdown(suite, rows, Some("")).as_bytes())?;
+    if suite == "benchmark" {
+        let root = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let folder = dir.file_name().map(|f| format!("{}/", f.to_string_lossy())).unwrap_or_default();
+        spagnn::checkpoint::write_atomic(&root.join("BENCHMARK.md"), crate::bench_table::markdown(suite, rows, Some(&folder)).as_bytes())?;
     }
     Ok(())
 }
@@ -609,13 +623,7 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         eprintln!("merge: {} duplicate run(s) dropped (the same run in two shards)", before - rows.len());
     }
     write_summary(&a.out, "summary", &suite, &rows)?;
-    let table = crate::bench_table::markdown(&suite, &rows);
-    spagnn::checkpoint::write_atomic(&a.out.join("table.md"), table.as_bytes())?;
-    if suite == "benchmark" {
-        // As the unsharded sweep does: beside the suite's folder (`--out results/benchmark` -> results/BENCHMARK.md).
-        let root = a.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        spagnn::checkpoint::write_atomic(&root.join("BENCHMARK.md"), table.as_bytes())?;
-    }
+    write_tables(&a.out, &suite, &rows)?;
     println!("merge: {} runs of suite {suite} into {}", rows.len(), a.out.join("summary.md").display());
     Ok(())
 }

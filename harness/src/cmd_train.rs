@@ -268,7 +268,7 @@ fn loss_curve(history: &[LossPoint], path: &Path) -> Result<()> {
     let lo = after.iter().copied().fold(0.0f64, f64::min);
     let hi = after.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let y_range = (hi.is_finite() && hi > lo).then(|| (lo, hi * 1.1));
-    let chart = Chart { title: "training loss (mean per window)".into(), x_label: "iteration".into(), y_label: "loss".into(), x_range: None, y_range, series };
+    let chart = Chart { title: "training loss (mean per window)".into(), x_label: "iteration".into(), y_label: "loss".into(), x_range: None, y_range, series, scatter: false };
     let png = render_chart(&chart).map_err(anyhow::Error::msg)?;
     spagnn::checkpoint::write_atomic(path, &png)?;
     Ok(())

@@ -31,6 +31,9 @@ pub struct Chart {
     pub y_range: Option<(f64, f64)>,
     /// The series.
     pub series: Vec<Series>,
+    /// A labelled scatter: each series' points are markers only, its label written beside its first point,
+    /// no legend (one series per compared system).
+    pub scatter: bool,
 }
 
 /// Colours for series, in order.
@@ -114,6 +117,22 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
     for (i, s) in chart.series.iter().enumerate() {
         let c = rgb(s.rgb);
         let pts: Vec<(f32, f32)> = s.points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).map(|&(x, y)| (px(x), py(y))).collect();
+        if chart.scatter {
+            let mut paint = Paint::default();
+            paint.set_color(c);
+            for p in &pts {
+                if let Some(r) = Rect::from_xywh(p.0 - 4.0, p.1 - 4.0, 8.0, 8.0) {
+                    pm.fill_rect(r, &paint, Transform::identity(), None);
+                }
+            }
+            if let Some(p) = pts.first() {
+                // Left of the marker where the label would leave the plot.
+                let w = text_width(&s.label, 1.5);
+                let x = if p.0 + 8.0 + w > LEFT + pw { p.0 - 8.0 - w } else { p.0 + 8.0 };
+                draw_text(&mut pm, x, p.1 - 5.0, &s.label, 1.5, c);
+            }
+            continue;
+        }
         for w in pts.windows(2) {
             line(&mut pm, w[0], w[1], c, 2.0);
         }
@@ -153,6 +172,7 @@ mod tests {
             x_range: Some((0.0, 1.0)),
             y_range: Some((0.0, 1.0)),
             series: vec![Series { label: "s".into(), points: vec![(0.0, 0.5), (1.0, 0.5)], rgb: [255, 0, 0] }],
+            scatter: false,
         };
         let png = render_chart(&chart).expect("renders");
         let pm = Pixmap::decode_png(&png).expect("decodes");
@@ -166,9 +186,29 @@ mod tests {
 
     #[test]
     fn empty_and_non_finite_data_render() {
-        let mut chart = Chart { title: "".into(), x_label: "".into(), y_label: "".into(), x_range: None, y_range: None, series: vec![] };
+        let mut chart = Chart { title: "".into(), x_label: "".into(), y_label: "".into(), x_range: None, y_range: None, series: vec![], scatter: false };
         assert!(render_chart(&chart).is_ok());
         chart.series.push(Series { label: "nan".into(), points: vec![(f64::NAN, 1.0), (1.0, f64::INFINITY)], rgb: [0, 0, 0] });
         assert!(render_chart(&chart).is_ok());
+    }
+
+    #[test]
+    fn a_scatter_draws_markers_without_lines() {
+        let chart = Chart {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            x_range: Some((0.0, 1.0)),
+            y_range: Some((0.0, 1.0)),
+            series: vec![Series { label: "a".into(), points: vec![(0.2, 0.5), (0.8, 0.5)], rgb: [255, 0, 0] }],
+            scatter: true,
+        };
+        let pm = Pixmap::decode_png(&render_chart(&chart).expect("renders")).expect("decodes");
+        let (pw, ph) = (W as f32 - LEFT - RIGHT, H as f32 - TOP - BOTTOM);
+        let at = |fx: f32| pm.pixel((LEFT + pw * fx) as u32, (TOP + ph * 0.5) as u32).expect("inside");
+        // A marker at each point, nothing between them (a line chart would join them).
+        assert!(at(0.2).red() > 200 && at(0.2).green() < 80, "{:?}", at(0.2));
+        assert!(at(0.8).red() > 200 && at(0.8).green() < 80, "{:?}", at(0.8));
+        assert!(at(0.5).green() > 200, "{:?}", at(0.5));
     }
 }
