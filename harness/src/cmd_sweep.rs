@@ -73,10 +73,11 @@ fn builtin(name: &str) -> Option<Suite> {
             checkpoints: BTreeMap::new(),
         }),
         // Tables I and III with the closed loop (results/BENCHMARK.md): every predictor, both LiDAR profiles, the
-        // forecast-aware ego (every metric is measured in the closed loop it drives), the held-out seed 1, 300
-        // frames: 156 runs, about 40 minutes on 2 cores with the libtorch build. 30 s is shorter than the egos
-        // need to clear the junctions (31-38 s in results/ego): `suites/benchmark_full.toml` is the full form
-        // (seeds 1-3, both ego policies, full 60 s durations: 936 runs) for shards.
+        // forecast-aware ego (every metric is measured in the closed loop it drives), the held-out seed 1, 200
+        // frames (20 s, 170 of them scored against a full 3 s future): 156 runs, about 25 minutes on 2 cores
+        // with the libtorch build. That is shorter than the egos need to clear the junctions (31-38 s in
+        // results/ego): `suites/benchmark_full.toml` is the full form (seeds 1-3, both ego policies, full 60 s
+        // durations: 936 runs) for shards.
         "benchmark" => Some(Suite {
             name: "benchmark".into(),
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid"]),
@@ -84,7 +85,7 @@ fn builtin(name: &str) -> Option<Suite> {
             predictors: s(&["spagnn", "mlp", "mlp-rroi", "gnn", "gnn-global-boxes", "gnn-relative-boxes", "d+t+cv", "d+t+ctrv", "e2e-slstm", "e2e-csp", "e2e-carnet", "const-velocity", "oracle"]),
             lidar: s(&["hdl64", "hdl32"]),
             ego: s(&["yield"]),
-            frames: Some(300),
+            frames: Some(200),
             // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone.
             checkpoints: [("spagnn".to_string(), PathBuf::from("models/spagnn_stage2_cpu"))].into_iter().collect(),
         }),
