@@ -66,8 +66,18 @@ pub fn tradeoff_name(lidar: &str) -> String {
 /// One LiDAR profile's trade-off as a picture: each predictor at (L2 at 3 s, collision rate 0-3 s), 80 % recall,
 /// the means of its table row (lower left is better). `None` when no predictor has both values.
 pub fn tradeoff_png(rows: &[RunRow], lidar: &str) -> Option<Vec<u8>> {
+    let series = tradeoff_series(rows, lidar);
+    if series.is_empty() {
+        return None;
+    }
+    let chart = Chart { title: format!("{lidar}, 80 % recall: lower left is better"), x_label: "L2 at 3 s (m)".into(), y_label: "collisions 0-3 s (per mille)".into(), x_range: None, y_range: None, series, scatter: true };
+    render_chart(&chart).ok()
+}
+
+/// The points of [`tradeoff_png`], one series per predictor that has both values.
+fn tradeoff_series(rows: &[RunRow], lidar: &str) -> Vec<Series> {
     let ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
-    let series: Vec<Series> = predictors(rows)
+    predictors(rows)
         .iter()
         .enumerate()
         .filter_map(|(i, (p, name))| {
@@ -75,12 +85,7 @@ pub fn tradeoff_png(rows: &[RunRow], lidar: &str) -> Option<Vec<u8>> {
             let (x, y) = (mean(&rs, "forecast.l2_cm.3s")?, mean(&rs, "collision_permille.0-3s")?);
             Some(Series { label: name.clone(), points: vec![(x / 100.0, y)], rgb: PALETTE[i % PALETTE.len()] })
         })
-        .collect();
-    if series.is_empty() {
-        return None;
-    }
-    let chart = Chart { title: format!("{lidar}, 80 % recall: lower left is better"), x_label: "L2 at 3 s (m)".into(), y_label: "collisions 0-3 s (per mille)".into(), x_range: None, y_range: None, series, scatter: true };
-    render_chart(&chart).ok()
+        .collect()
 }
 
 /// The tables as Markdown; with `pictures`, each LiDAR section shows its trade-off picture from that folder
@@ -113,7 +118,7 @@ pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>) -> String 
     }
     for lidar in lidars {
         let of = |p: &str, ego: &str| -> Vec<&RunRow> { ok.iter().copied().filter(|r| r.key.lidar == lidar && r.key.predictor == p && r.key.ego == ego).collect() };
-        if let Some(dir) = pictures.filter(|_| tradeoff_png(rows, lidar).is_some()) {
+        if let Some(dir) = pictures.filter(|_| !tradeoff_series(rows, lidar).is_empty()) {
             let _ = writeln!(md, "## {lidar}: forecasting error against collisions\n\n![{lidar} trade-off]({dir}{})\n", tradeoff_name(lidar));
         }
         for (recall, prefix) in [(80, ""), (95, "recall_95.")] {

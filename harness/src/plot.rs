@@ -156,6 +156,12 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
 mod tests {
     use super::*;
 
+    /// A red series on the unit square.
+    fn unit_chart(points: Vec<(f64, f64)>, scatter: bool) -> Chart {
+        let series = vec![Series { label: "s".into(), points, rgb: [255, 0, 0] }];
+        Chart { title: "t".into(), x_label: "x".into(), y_label: "y".into(), x_range: Some((0.0, 1.0)), y_range: Some((0.0, 1.0)), series, scatter }
+    }
+
     #[test]
     fn tick_steps_are_round() {
         assert_eq!(tick_step(1.0), 0.2);
@@ -165,15 +171,7 @@ mod tests {
 
     #[test]
     fn a_series_is_drawn_where_its_data_is() {
-        let chart = Chart {
-            title: "t".into(),
-            x_label: "x".into(),
-            y_label: "y".into(),
-            x_range: Some((0.0, 1.0)),
-            y_range: Some((0.0, 1.0)),
-            series: vec![Series { label: "s".into(), points: vec![(0.0, 0.5), (1.0, 0.5)], rgb: [255, 0, 0] }],
-            scatter: false,
-        };
+        let chart = unit_chart(vec![(0.0, 0.5), (1.0, 0.5)], false);
         let png = render_chart(&chart).expect("renders");
         let pm = Pixmap::decode_png(&png).expect("decodes");
         // The horizontal line y = 0.5 crosses the middle of the plot area.
@@ -194,15 +192,7 @@ mod tests {
 
     #[test]
     fn a_scatter_draws_markers_without_lines() {
-        let chart = Chart {
-            title: "t".into(),
-            x_label: "x".into(),
-            y_label: "y".into(),
-            x_range: Some((0.0, 1.0)),
-            y_range: Some((0.0, 1.0)),
-            series: vec![Series { label: "a".into(), points: vec![(0.2, 0.5), (0.8, 0.5)], rgb: [255, 0, 0] }],
-            scatter: true,
-        };
+        let chart = unit_chart(vec![(0.2, 0.5), (0.8, 0.5)], true);
         let pm = Pixmap::decode_png(&render_chart(&chart).expect("renders")).expect("decodes");
         let (pw, ph) = (W as f32 - LEFT - RIGHT, H as f32 - TOP - BOTTOM);
         let at = |fx: f32| pm.pixel((LEFT + pw * fx) as u32, (TOP + ph * 0.5) as u32).expect("inside");
