@@ -259,7 +259,7 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     }
     let run = serde_json::json!({
         "scenario": spec.name, "scenario_dir": spec.dir, "seed": seed, "predictor": a.predictor,
-        "checkpoint": model.as_ref().map(|m| serde_json::json!({"dir": m.dir, "sha256": m.sha256, "preset": m.config.preset, "variant": m.config.variant.name()})),
+        "checkpoint": model.as_ref().map(|m| serde_json::json!({"dir": m.dir, "sha256": m.sha256, "iteration": m.iteration, "preset": m.config.preset, "variant": m.config.variant.name()})),
         "grid": model.as_ref().map(|m| m.config.input.clone()),
         "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": a.ego, "backend": model.as_ref().map(|_| compute.name()),
         "crate_version": env!("CARGO_PKG_VERSION"), "git_commit": git_commit(),

@@ -244,7 +244,8 @@ pub struct SweepArgs {
 /// `harness merge` arguments.
 #[derive(Args, Debug)]
 pub struct MergeArgs {
-    /// Shard summaries (`summary.shard-K-of-N.json`) to join.
+    /// Shard summaries (`summary.shard-K-of-N.json`) to join, or a suite's summary followed by the summary of
+    /// some of its runs done again: a run given by a later input replaces an earlier input's.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
     /// Folder of the merged summary.{json,csv,md}.
@@ -397,7 +398,27 @@ fn run_metrics(dir: &Path) -> Result<(BTreeMap<String, f64>, Option<String>)> {
     let cfg = metrics::EvalConfig { recall: SECOND_RECALL, ..metrics::EvalConfig::default() };
     let at = serde_json::to_value(metrics::evaluate(&frames, &cfg)?)?;
     flatten("recall_95", &at, &mut metrics);
+    drop_undefined("", &mut metrics);
+    drop_undefined("recall_95.", &mut metrics);
     Ok((metrics, run_model(dir)))
+}
+
+/// Leaves out of a run's flattened metrics (under `prefix`) the means over an empty set, which `metrics.json`
+/// writes as 0.0 to stay finite: AP without ground truth (`detection.num_gt` 0) and the forecast errors without a
+/// matched detection (`forecast.num_matched` 0). A table's mean over runs then skips them instead of counting a
+/// scene without actors as a detector that found nothing (or forecast perfectly). The counts stay; so do the
+/// collision rates, which are defined (0) without trajectories.
+fn drop_undefined(prefix: &str, metrics: &mut BTreeMap<String, f64>) {
+    let zero = |m: &BTreeMap<String, f64>, k: &str| m.get(&format!("{prefix}{k}")) == Some(&0.0);
+    let no_gt = zero(metrics, "detection.num_gt");
+    let no_match = zero(metrics, "forecast.num_matched");
+    metrics.retain(|k, _| {
+        let Some(rest) = k.strip_prefix(prefix) else { return true };
+        if prefix.is_empty() && rest.starts_with("recall_95.") {
+            return true;
+        }
+        !(no_gt && rest.starts_with("detection.ap.") || no_match && rest.starts_with("forecast.") && rest != "forecast.num_matched")
+    });
 }
 
 /// `<checkpoint folder, from the repository root> iteration N sha256 <12 digits> on <backend>` from a run's `run.json`.
@@ -408,7 +429,8 @@ fn run_model(dir: &Path) -> Option<String> {
     let root = traffic::pyenv::project_root();
     let name = ck_dir.strip_prefix(&root).unwrap_or(&ck_dir).display().to_string();
     let sha = ck.get("sha256").and_then(serde_json::Value::as_str).unwrap_or_default();
-    let iteration = std::fs::read(ck_dir.join("state.json")).ok().and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok()).and_then(|v| v.get("iteration")?.as_u64());
+    // The iteration the run recorded; runs written before run.json carried it: the checkpoint's state.json now.
+    let iteration = ck.get("iteration").and_then(serde_json::Value::as_u64).or_else(|| std::fs::read(ck_dir.join("state.json")).ok().and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok()).and_then(|v| v.get("iteration")?.as_u64()));
     let backend = run.get("backend").and_then(serde_json::Value::as_str).unwrap_or("?");
     Some(format!("{name}{} sha256 {} on {backend}", iteration.map(|i| format!(" iteration {i}")).unwrap_or_default(), &sha[..sha.len().min(12)]))
 }
@@ -504,7 +526,13 @@ pub fn regressions(rows: &[RunRow], baseline: &[RunRow], tolerance: &str) -> Res
 
 fn read_rows(path: &Path) -> Result<Vec<RunRow>> {
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).with_context(|| format!("reading {}", path.display()))?).with_context(|| format!("{}: not JSON", path.display()))?;
-    serde_json::from_value(v.get("runs").cloned().unwrap_or_default()).with_context(|| format!("{}: no 'runs' list of sweep rows", path.display()))
+    let mut rows: Vec<RunRow> = serde_json::from_value(v.get("runs").cloned().unwrap_or_default()).with_context(|| format!("{}: no 'runs' list of sweep rows", path.display()))?;
+    // Summaries written before the empty means were left out read as if they had been.
+    for r in &mut rows {
+        drop_undefined("", &mut r.metrics);
+        drop_undefined("recall_95.", &mut r.metrics);
+    }
+    Ok(rows)
 }
 
 /// `harness sweep`.
@@ -606,7 +634,8 @@ fn write_tables(dir: &Path, suite: &str, rows: &[RunRow]) -> Result<()> {
 
 /// `harness merge`.
 pub fn merge(a: &MergeArgs) -> Result<()> {
-    let mut rows = Vec::new();
+    let mut by_key: BTreeMap<RunKey, RunRow> = BTreeMap::new();
+    let mut replaced = 0usize;
     let mut suite = String::new();
     for p in &a.inputs {
         let v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).with_context(|| format!("reading {}", p.display()))?).with_context(|| format!("{}: not JSON", p.display()))?;
@@ -615,14 +644,14 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
             bail!("{}: suite '{name}', the others are '{suite}'", p.display());
         }
         suite = name;
-        rows.extend(read_rows(p)?);
+        for r in read_rows(p)? {
+            replaced += usize::from(by_key.insert(r.key.clone(), r).is_some());
+        }
     }
-    rows.sort_by(|x, y| x.key.cmp(&y.key));
-    let before = rows.len();
-    rows.dedup_by(|x, y| x.key == y.key);
-    if rows.len() != before {
-        eprintln!("merge: {} duplicate run(s) dropped (the same run in two shards)", before - rows.len());
+    if replaced > 0 {
+        eprintln!("merge: {replaced} run(s) given again by a later input replace the earlier one's");
     }
+    let rows: Vec<RunRow> = by_key.into_values().collect();
     write_summary(&a.out, "summary", &suite, &rows)?;
     write_tables(&a.out, &suite, &rows)?;
     println!("merge: {} runs of suite {suite} into {}", rows.len(), a.out.join("summary.md").display());
@@ -655,6 +684,42 @@ mod tests {
         assert_eq!(r.len(), 1);
         assert!(r[0].contains("forecast.l2_cm.3s 100 -> 106") && r[0].contains("+6.0"), "{}", r[0]);
         assert!(regressions(&[], &base, "-1").is_err());
+    }
+
+    #[test]
+    fn means_over_empty_sets_are_left_out_at_both_recalls() {
+        let flat = |pairs: &[(&str, f64)]| pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect::<BTreeMap<_, _>>();
+        // A scene without actors at 80 %; at 95 % (recomputed) the same run with actors and matches.
+        let mut m = flat(&[
+            ("detection.num_gt", 0.0),
+            ("detection.ap.0.7", 0.0),
+            ("forecast.num_matched", 0.0),
+            ("forecast.l2_cm.3s", 0.0),
+            ("collision_permille.0-3s", 0.0),
+            ("recall_95.detection.num_gt", 4.0),
+            ("recall_95.detection.ap.0.7", 0.0),
+            ("recall_95.forecast.num_matched", 3.0),
+            ("recall_95.forecast.l2_cm.3s", 0.0),
+        ]);
+        drop_undefined("", &mut m);
+        drop_undefined("recall_95.", &mut m);
+        let keys: Vec<&str> = m.keys().map(String::as_str).collect();
+        assert_eq!(
+            keys,
+            [
+                "collision_permille.0-3s",
+                "detection.num_gt",
+                "forecast.num_matched",
+                "recall_95.detection.ap.0.7",
+                "recall_95.detection.num_gt",
+                "recall_95.forecast.l2_cm.3s",
+                "recall_95.forecast.num_matched"
+            ]
+        );
+        // A scene with actors but no match at 95 %: only its forecast errors go.
+        let mut m = flat(&[("recall_95.detection.num_gt", 2.0), ("recall_95.detection.ap.0.5", 0.0), ("recall_95.forecast.num_matched", 0.0), ("recall_95.forecast.nll.centroid_3s", 0.0)]);
+        drop_undefined("recall_95.", &mut m);
+        assert_eq!(m.keys().map(String::as_str).collect::<Vec<_>>(), ["recall_95.detection.ap.0.5", "recall_95.detection.num_gt", "recall_95.forecast.num_matched"]);
     }
 
     #[test]

@@ -88,6 +88,12 @@ pub struct TrainArgs {
     /// Train only on these sample ids (a file, one per line), e.g. for overfitting tests.
     #[arg(long)]
     only: Option<PathBuf>,
+    /// Global rotation augmentation: each training sample's scene (points, map, targets) turned by an angle
+    /// drawn uniformly from [-D, D] degrees, from `(seed, iteration, position in the batch)` (so `--resume`
+    /// draws the same). 0: off. Our maps are mostly axis-aligned, so without it the detector sees few headings
+    /// off the axes (45 is PointPillars' range and covers every heading modulo 90 degrees).
+    #[arg(long, default_value_t = 0.0, value_name = "D")]
+    turn_deg: f64,
 }
 
 /// `harness validate` arguments.
@@ -151,6 +157,9 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
         "last_id": ids.last(),
     });
     spagnn::checkpoint::write_atomic(&a.out.join("validation.json"), &crate::results::to_json(&provenance)?)?;
+    let buckets = metrics::detection_by_points(&frames, &metrics::POINTS_BUCKETS);
+    spagnn::checkpoint::write_atomic(&a.out.join("detection_by_points.json"), &crate::results::to_json(&buckets)?)?;
+    println!("{}", points_table(&buckets));
     println!(
         "AP 0.5 {:.3} / 0.7 {:.3}, recall {:.2} at score {:.2}; L2 0/1/3 s {:.0}/{:.0}/{:.0} cm; heading 0/1/3 s {:.1}/{:.1}/{:.1} deg; collisions 0-1/0-3 s {:.1}/{:.1} per mille",
         report.detection.ap.iou_0_5,
@@ -169,6 +178,20 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     Ok(())
 }
 
+/// The by-points buckets as a Markdown table.
+fn points_table(buckets: &[metrics::PointsBucket]) -> String {
+    let cell = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into());
+    let mut t = String::from("| LiDAR points on the actor | ground truth | AP 0.5 | AP 0.7 | highest recall (IoU 0.5) |\n|---|---|---|---|---|\n");
+    for b in buckets {
+        let range = match b.points_below {
+            Some(h) => format!("{}-{}", b.points_from, h - 1),
+            None => format!("{}+", b.points_from),
+        };
+        t.push_str(&format!("| {range} | {} | {} | {} | {} |\n", b.num_gt, cell(b.ap_0_5), cell(b.ap_0_7), cell(b.max_recall_0_5)));
+    }
+    t
+}
+
 /// Whether sample `id` of the set in `data` has at least one labelled actor.
 fn has_labels(data: &Path, id: &str) -> bool {
     std::fs::metadata(data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false)
@@ -181,6 +204,17 @@ fn read_ids(f: &Path) -> Result<Vec<String>> {
 
 fn file_sha256(path: &Path) -> Result<String> {
     Ok(sha256_hex(&std::fs::read(path).with_context(|| format!("reading {}", path.display()))?))
+}
+
+/// The turn of the `k`-th sample of iteration `it`, radians: uniform in [-max_deg, max_deg] degrees, 0 when
+/// `max_deg` is 0.
+pub(crate) fn turn_angle(max_deg: f64, seed: u64, it: u64, k: usize) -> f64 {
+    if max_deg == 0.0 {
+        return 0.0;
+    }
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7475_726e_0000_0000 ^ it.wrapping_mul(1024).wrapping_add(k as u64));
+    rng.random_range(-max_deg..=max_deg).to_radians()
 }
 
 /// Sample indices of iteration `it`: a permutation of all samples per epoch, drawn from `(seed, epoch)`.
@@ -276,6 +310,9 @@ fn loss_curve(history: &[LossPoint], path: &Path) -> Result<()> {
 
 /// `harness train`.
 pub fn train(a: &TrainArgs) -> Result<()> {
+    if !(0.0..=180.0).contains(&a.turn_deg) {
+        bail!("--turn-deg {}: must be between 0 and 180 degrees", a.turn_deg);
+    }
     let set = TrainSet::open(&a.data)?;
     let mut train_ids = set.ids("train")?;
     if let Some(only) = &a.only {
@@ -423,7 +460,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             bail!("interrupted at iteration {}; the checkpoint is saved, continue with --resume", trainer.iteration);
         }
         let idx = batch_indices(train_ids.len(), cfg.train.batch_size, cfg.train.seed, trainer.iteration);
-        let loaded: Vec<_> = idx.iter().map(|&i| set.load(&train_ids[i])).collect::<Result<_>>()?;
+        let loaded: Vec<_> = idx.iter().enumerate().map(|(k, &i)| set.load_turned(&train_ids[i], turn_angle(a.turn_deg, cfg.train.seed, trainer.iteration, k))).collect::<Result<_>>()?;
         let samples: Vec<&spagnn::TrainSample> = loaded.iter().map(|l| &l.sample).collect();
         let (point, _) = match trainer.step(&samples) {
             Ok(p) => p,

@@ -42,6 +42,8 @@ pub struct ModelPredictor {
     pub dir: PathBuf,
     /// sha256 of its weights.
     pub sha256: String,
+    /// Training iterations its weights reached (`state.json`).
+    pub iteration: u64,
     /// Stage times so far.
     pub times: ModelTimes,
 }
@@ -69,6 +71,7 @@ impl ModelPredictor {
             rasterizer: MapRasterizer::new(map),
             dir: dir.to_path_buf(),
             sha256: loaded.model_sha256,
+            iteration: loaded.state.iteration,
             times: ModelTimes::default(),
         })
     }
