@@ -404,7 +404,7 @@ fn run_metrics(dir: &Path) -> Result<(BTreeMap<String, f64>, Option<String>)> {
 }
 
 /// Leaves out of a run's flattened metrics (under `prefix`) the means over an empty set, which `metrics.json`
-/// writes as 0.0 to stay finite: AP without ground truth (`detection.num_gt` 0) and the forecast errors without a
+/// writes as 0.0 to stay finite: AP and recall without ground truth (`detection.num_gt` 0) and the forecast errors without a
 /// matched detection (`forecast.num_matched` 0). A table's mean over runs then skips them instead of counting a
 /// scene without actors as a detector that found nothing (or forecast perfectly). The counts stay; so do the
 /// collision rates, which are defined (0) without trajectories.
@@ -417,7 +417,8 @@ fn drop_undefined(prefix: &str, metrics: &mut BTreeMap<String, f64>) {
         if prefix.is_empty() && rest.starts_with("recall_95.") {
             return true;
         }
-        !(no_gt && rest.starts_with("detection.ap.") || no_match && rest.starts_with("forecast.") && rest != "forecast.num_matched")
+        let detection = rest.starts_with("detection.ap.") || rest == "operating_point.achieved_recall";
+        !(no_gt && detection || no_match && rest.starts_with("forecast.") && rest != "forecast.num_matched")
     });
 }
 
@@ -693,6 +694,8 @@ mod tests {
         let mut m = flat(&[
             ("detection.num_gt", 0.0),
             ("detection.ap.0.7", 0.0),
+            ("operating_point.achieved_recall", 0.0),
+            ("operating_point.score_threshold", 0.05),
             ("forecast.num_matched", 0.0),
             ("forecast.l2_cm.3s", 0.0),
             ("collision_permille.0-3s", 0.0),
@@ -710,6 +713,7 @@ mod tests {
                 "collision_permille.0-3s",
                 "detection.num_gt",
                 "forecast.num_matched",
+                "operating_point.score_threshold",
                 "recall_95.detection.ap.0.7",
                 "recall_95.detection.num_gt",
                 "recall_95.forecast.l2_cm.3s",
