@@ -95,3 +95,61 @@ impl ModelPredictor {
         Ok(records)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use spagnn::{BevBox, SampleInput, Spagnn};
+
+    /// The shipped second stages (Table III's and Table I's end-to-end rows) are different predictors, not one
+    /// model under several names: on the same input, through the one backbone they share (frozen, identical
+    /// features), their forecasts for the same three boxes differ pairwise.
+    #[test]
+    fn the_shipped_second_stages_forecast_differently_from_one_shared_backbone() {
+        let root = traffic::pyenv::project_root().join("models");
+        let names = ["mlp", "mlp_rroi", "gnn", "gnn_global_boxes", "gnn_relative_boxes", "spagnn_stage2", "e2e_slstm", "e2e_csp", "e2e_carnet"];
+        let device = spagnn::Compute::Flex.device().unwrap();
+        let mut features: Option<Vec<f32>> = None;
+        let mut outputs: Vec<(&str, Vec<f32>)> = Vec::new();
+        let boxes = [
+            BevBox { x: 8.0, y: 1.6, heading: 0.0, length: 4.5, width: 1.8 },
+            BevBox { x: 20.0, y: -1.6, heading: std::f32::consts::PI, length: 4.9, width: 1.95 },
+            BevBox { x: 1.6, y: 12.0, heading: -std::f32::consts::FRAC_PI_2, length: 4.5, width: 1.8 },
+        ];
+        for name in names {
+            let loaded = spagnn::checkpoint::load(&root.join(format!("{name}_cpu")), &device, false).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let c = &loaded.config;
+            let (nx, ny) = (c.input.nx, c.input.ny);
+            // Occupied columns under the three boxes in every sweep and height slice; an empty map.
+            let mut lidar = vec![0.0f32; c.input.lidar_channels * ny * nx];
+            for b in &boxes {
+                let ix = ((b.x - c.input.x_min_m) / c.input.voxel_m) as usize;
+                let iy = ((b.y - c.input.y_min_m) / c.input.voxel_m) as usize;
+                for ch in (0..c.input.lidar_channels).step_by(3) {
+                    for dy in 0..4 {
+                        for dx in 0..10 {
+                            lidar[(ch * ny + iy + dy - 2) * nx + ix + dx - 5] = 1.0;
+                        }
+                    }
+                }
+            }
+            let input = SampleInput { lidar, map: vec![0.0; c.input.map_channels * ny * nx] };
+            let (l, m) = Spagnn::input_tensors(c, &[&input], &device);
+            let f = loaded.model.header(l, m).features;
+            let f_values: Vec<f32> = f.clone().into_data().try_to_vec::<f32>().unwrap();
+            match &features {
+                None => features = Some(f_values),
+                Some(first) => assert!(first == &f_values, "{name}: its backbone is not the shared one"),
+            }
+            let o: Vec<f32> = loaded.model.forecast_states(f, &boxes).into_data().try_to_vec::<f32>().unwrap();
+            assert_eq!(o.len(), boxes.len() * c.future_steps * 7, "{name}");
+            assert!(o.iter().all(|v| v.is_finite()), "{name}");
+            outputs.push((name, o));
+        }
+        for (i, (a, x)) in outputs.iter().enumerate() {
+            for (b, y) in &outputs[i + 1..] {
+                let diff = x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max);
+                assert!(diff > 1e-2, "{a} and {b} forecast the same (max difference {diff})");
+            }
+        }
+    }
+}
