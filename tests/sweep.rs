@@ -46,13 +46,17 @@ fn a_broken_run_is_reported_and_the_rest_finish() {
     let m: serde_json::Value = serde_json::from_slice(&fs::read(merged.join("summary.json")).expect("merged")).expect("JSON");
     let keys = |v: &serde_json::Value| v["runs"].as_array().expect("runs").iter().map(|r| (r["scenario"].to_string(), r["predictor"].to_string(), r["status"].to_string())).collect::<Vec<_>>();
     assert_eq!(keys(&m), keys(&summary));
-    // A baseline whose oracle L2 differs is a regression naming the metric.
+    // A baseline whose oracle detection count differs is a regression naming the metric (a count: defined in
+    // every run, where an L2 is left out of a run that matched nothing).
     let mut base = summary.clone();
+    let mut num_det = None;
     for r in base["runs"].as_array_mut().expect("runs") {
         if r["predictor"] == "oracle" && r["status"] == "ok" {
-            r["metrics"]["forecast.l2_cm.3s"] = serde_json::json!(7.0);
+            num_det = r["metrics"]["detection.num_det"].as_f64();
+            r["metrics"]["detection.num_det"] = serde_json::json!(12345.0);
         }
     }
+    let num_det = num_det.expect("the oracle run has a detection count");
     let base_path = dir.join("base.json");
     fs::write(&base_path, serde_json::to_vec(&base).expect("json")).expect("write");
     let only_ok = dir.join("ok_suite.toml");
@@ -60,7 +64,7 @@ fn a_broken_run_is_reported_and_the_rest_finish() {
     let out = harness(&["sweep", "--suite", only_ok.to_str().expect("utf-8"), "--results", r, "--resume", "--baseline", base_path.to_str().expect("utf-8"), "--tolerance", "1%"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
-    assert!(stdout.contains("regression: car_following seed 1 oracle hdl64: forecast.l2_cm.3s 7 -> 0"), "{stdout}");
+    assert!(stdout.contains(&format!("regression: car_following seed 1 oracle hdl64: detection.num_det 12345 -> {num_det}")), "{stdout}");
 }
 
 /// The `ci` suite against its committed baseline (regenerate with
