@@ -398,8 +398,7 @@ fn run_metrics(dir: &Path) -> Result<(BTreeMap<String, f64>, Option<String>)> {
     let cfg = metrics::EvalConfig { recall: SECOND_RECALL, ..metrics::EvalConfig::default() };
     let at = serde_json::to_value(metrics::evaluate(&frames, &cfg)?)?;
     flatten("recall_95", &at, &mut metrics);
-    drop_undefined("", &mut metrics);
-    drop_undefined("recall_95.", &mut metrics);
+    drop_undefined_all(&mut metrics);
     Ok((metrics, run_model(dir)))
 }
 
@@ -420,6 +419,12 @@ fn drop_undefined(prefix: &str, metrics: &mut BTreeMap<String, f64>) {
         let detection = rest.starts_with("detection.ap.") || rest == "operating_point.achieved_recall";
         !(no_gt && detection || no_match && rest.starts_with("forecast.") && rest != "forecast.num_matched")
     });
+}
+
+/// [`drop_undefined`] at both operating points (the run's, and `recall_95.`).
+fn drop_undefined_all(metrics: &mut BTreeMap<String, f64>) {
+    drop_undefined("", metrics);
+    drop_undefined("recall_95.", metrics);
 }
 
 /// `<checkpoint folder, from the repository root> iteration N sha256 <12 digits> on <backend>` from a run's `run.json`.
@@ -530,8 +535,7 @@ fn read_rows(path: &Path) -> Result<Vec<RunRow>> {
     let mut rows: Vec<RunRow> = serde_json::from_value(v.get("runs").cloned().unwrap_or_default()).with_context(|| format!("{}: no 'runs' list of sweep rows", path.display()))?;
     // Summaries written before the empty means were left out read as if they had been.
     for r in &mut rows {
-        drop_undefined("", &mut r.metrics);
-        drop_undefined("recall_95.", &mut r.metrics);
+        drop_undefined_all(&mut r.metrics);
     }
     Ok(rows)
 }

@@ -200,11 +200,11 @@ impl TrainSet {
         }
         let mut map = Tensor3 { shape: [c, h, w], data: current.map };
         let world_from_lidar = self.mount.world_from_lidar(pose);
-        let (mut targets, actors) = parse_tracks(&current.tracks, &world_from_lidar).with_context(|| format!("sample {id}: tracks/{id}.json"))?;
+        // Turned, every visible actor is a candidate target: whether it is in the grid is decided after the turn.
+        let (mut targets, actors) = parse_tracks_where(&current.tracks, &world_from_lidar, |visible, in_grid| visible && (turned || in_grid)).with_context(|| format!("sample {id}: tracks/{id}.json"))?;
         if turned {
             map = turn_raster(&map, &self.grid, theta);
-            let (all, _) = parse_tracks_where(&current.tracks, &world_from_lidar, |visible, _| visible).with_context(|| format!("sample {id}: tracks/{id}.json"))?;
-            targets = turn_targets(all, &self.grid, theta);
+            targets = turn_targets(targets, &self.grid, theta);
         }
         Ok(LoadedSample { sample: TrainSample { input: sample_input(bev, &map), actors: targets }, sequence: seq.to_string(), frame, world_from_lidar, actors, ego: pose })
     }
@@ -267,12 +267,8 @@ fn num(v: &serde_json::Value, key: &str) -> Result<f64> {
     Ok(x)
 }
 
-/// Training targets (visible, inside the grid) and every actor as world-frame ground truth, from a tracks file.
-pub fn parse_tracks(tracks: &serde_json::Value, world_from_lidar: &Rigid2) -> Result<(Vec<ActorTarget>, Vec<ActorRecord>)> {
-    parse_tracks_where(tracks, world_from_lidar, |visible, in_grid| visible && in_grid)
-}
-
-/// [`parse_tracks`] with the actors that become targets chosen by `target(visible, in_grid)`.
+/// Training targets (the actors chosen by `target(visible, in_grid)`) and every actor as world-frame ground
+/// truth, from a tracks file.
 fn parse_tracks_where(tracks: &serde_json::Value, world_from_lidar: &Rigid2, target: impl Fn(bool, bool) -> bool) -> Result<(Vec<ActorTarget>, Vec<ActorRecord>)> {
     let list = tracks.get("actors").and_then(serde_json::Value::as_array).context("no 'actors' list")?;
     let mut targets = Vec::new();
