@@ -94,6 +94,20 @@ pub struct TrainArgs {
     /// off the axes (45 is PointPillars' range and covers every heading modulo 90 degrees).
     #[arg(long, default_value_t = 0.0, value_name = "D")]
     turn_deg: f64,
+    /// Weights of the three loss terms, as "CLS,BOX,NLL" (default: the preset's 1,1,1). With --resume they
+    /// change from that iteration on (saved in config.json with the next checkpoint, like --base-lr).
+    #[arg(long, value_name = "C,R,N")]
+    loss_weights: Option<String>,
+}
+
+/// `--loss-weights C,R,N`: three finite, non-negative numbers, not all zero.
+fn parse_loss_weights(s: &str) -> Result<[f32; 3]> {
+    let v: Vec<f32> = s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().with_context(|| format!("--loss-weights {s}: expected three numbers CLS,BOX,NLL"))?;
+    let [c, r, n] = v[..] else { bail!("--loss-weights {s}: expected three numbers CLS,BOX,NLL, got {}", v.len()) };
+    if [c, r, n].iter().any(|w| !w.is_finite() || *w < 0.0) || c + r + n == 0.0 {
+        bail!("--loss-weights {s}: each weight must be a finite number >= 0, and not all 0");
+    }
+    Ok([c, r, n])
 }
 
 /// `harness validate` arguments.
@@ -160,6 +174,10 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     let buckets = metrics::detection_by_points(&frames, &metrics::POINTS_BUCKETS);
     spagnn::checkpoint::write_atomic(&a.out.join("detection_by_points.json"), &crate::results::to_json(&buckets)?)?;
     println!("{}", points_table(&buckets));
+    // Box errors of the actors found by the detections the operating point keeps (and by those scoring >= 0.5).
+    let errors: Vec<metrics::BoxErrors> = [report.operating_point.score_threshold, 0.5].iter().map(|&s| metrics::box_errors(&frames, s)).collect();
+    spagnn::checkpoint::write_atomic(&a.out.join("box_errors.json"), &crate::results::to_json(&errors)?)?;
+    println!("{}", box_errors_table(&errors));
     println!(
         "AP 0.5 {:.3} / 0.7 {:.3}, recall {:.2} at score {:.2}; L2 0/1/3 s {:.0}/{:.0}/{:.0} cm; heading 0/1/3 s {:.1}/{:.1}/{:.1} deg; collisions 0-1/0-3 s {:.1}/{:.1} per mille",
         report.detection.ap.iou_0_5,
@@ -189,6 +207,39 @@ fn points_table(buckets: &[metrics::PointsBucket]) -> String {
         };
         t.push_str(&format!("| {range} | {} | {} | {} | {} |\n", b.num_gt, cell(b.ap_0_5), cell(b.ap_0_7), cell(b.max_recall_0_5)));
     }
+    t
+}
+
+/// The box errors as a Markdown table, one column per score threshold.
+fn box_errors_table(errors: &[metrics::BoxErrors]) -> String {
+    let mut t = String::from("| found actors' boxes |");
+    for e in errors {
+        t.push_str(&format!(" score >= {:.2} |", e.score_threshold));
+    }
+    t.push_str(&format!("\n|---|{}\n", "---|".repeat(errors.len())));
+    let mut row = |name: &str, cell: &dyn Fn(&metrics::BoxErrors) -> String| {
+        t.push_str(&format!("| {name} |"));
+        for e in errors {
+            t.push_str(&format!(" {} |", cell(e)));
+        }
+        t.push('\n');
+    };
+    let spread = |s: Option<metrics::Spread>, unit: &str| s.map(|s| format!("{:.2} / {:.2} {unit} (bias {:+.2})", s.median, s.p90, s.mean_signed)).unwrap_or_else(|| "-".into());
+    let share = |s: Option<metrics::AtIou07>, f: fn(&metrics::AtIou07) -> f64| s.map(|s| format!("{:.0} % of {}", 100.0 * f(&s), s.found)).unwrap_or_else(|| "-".into());
+    row("found (IoU >= 0.5) / ground truth", &|e| format!("{} / {}", e.found, e.num_gt));
+    row("longitudinal centre, median / p90", &|e| spread(e.longitudinal_m, "m"));
+    row("lateral centre", &|e| spread(e.lateral_m, "m"));
+    row("length", &|e| spread(e.length_m, "m"));
+    row("width", &|e| spread(e.width_m, "m"));
+    row("heading (mod 180)", &|e| spread(e.heading_deg, "deg"));
+    row("flipped (> 90 deg)", &|e| e.flipped.to_string());
+    row("at IoU 0.7 now", &|e| share(e.all, |s| s.now));
+    row("... centre exact", &|e| share(e.all, |s| s.centre_exact));
+    row("... longitudinal exact", &|e| share(e.all, |s| s.longitudinal_exact));
+    row("... heading exact", &|e| share(e.all, |s| s.heading_exact));
+    row("... size exact", &|e| share(e.all, |s| s.size_exact));
+    row("axis-aligned at IoU 0.7", &|e| share(e.axis_aligned, |s| s.now));
+    row("oblique (> 10 deg off the axes) at IoU 0.7", &|e| share(e.oblique, |s| s.now));
     t
 }
 
@@ -313,6 +364,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     if !(0.0..=180.0).contains(&a.turn_deg) {
         bail!("--turn-deg {}: must be between 0 and 180 degrees", a.turn_deg);
     }
+    let loss_weights = a.loss_weights.as_deref().map(parse_loss_weights).transpose()?;
     let set = TrainSet::open(&a.data)?;
     let mut train_ids = set.ids("train")?;
     if let Some(only) = &a.only {
@@ -368,6 +420,10 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             t.config.train.base_lr = lr;
             t.config.validate()?;
         }
+        if let Some(w) = loss_weights {
+            eprintln!("train: loss weights (cls, box, nll) {:?} -> {w:?} from iteration {}", t.config.train.loss_weights, t.iteration);
+            t.config.train.loss_weights = w;
+        }
         t
     } else {
         if has_checkpoint {
@@ -389,6 +445,9 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             cfg.train.schedule_iters = [x, y];
         }
         cfg.train.freeze_backbone = a.freeze_backbone;
+        if let Some(w) = loss_weights {
+            cfg.train.loss_weights = w;
+        }
         cfg.validate()?;
         let mut t = match &a.init_backbone {
             Some(dir) => Trainer::with_backbone_of(cfg, &device, dir).with_context(|| format!("--init-backbone {}", dir.display()))?,

@@ -8,6 +8,7 @@
 //! definition it implements (DESIGN.md, "Metric definitions") and name the choices made where it is silent.
 
 mod bessel;
+mod box_errors;
 mod by_points;
 mod collision;
 mod distributions;
@@ -24,6 +25,7 @@ mod report;
 mod validate;
 
 pub use bessel::{i1_over_i0, log_i0, log_i0e};
+pub use box_errors::{AtIou07, BoxErrors, OBLIQUE_DEG, Spread, box_errors, is_oblique};
 pub use by_points::{POINTS_BUCKETS, PointsBucket, detection_by_points};
 pub use collision::{
     COLLISION_HORIZONS_S, CollisionRates, TrajectoryCollision, collision_rates, first_collision_times,
