@@ -94,6 +94,10 @@ pub struct TrainArgs {
     /// off the axes (45 is PointPillars' range and covers every heading modulo 90 degrees).
     #[arg(long, default_value_t = 0.0, value_name = "D")]
     turn_deg: f64,
+    /// The share of training samples that --turn-deg turns (the rest are seen as recorded), drawn per sample
+    /// from the same generator. 1: every sample.
+    #[arg(long, default_value_t = 1.0, value_name = "F")]
+    turn_fraction: f64,
     /// Weights of the three loss terms, as "CLS,BOX,NLL" (default: the preset's 1,1,1). With --resume they
     /// change from that iteration on (saved in config.json with the next checkpoint, like --base-lr).
     #[arg(long, value_name = "C,R,N")]
@@ -257,15 +261,20 @@ fn file_sha256(path: &Path) -> Result<String> {
     Ok(sha256_hex(&std::fs::read(path).with_context(|| format!("reading {}", path.display()))?))
 }
 
-/// The turn of the `k`-th sample of iteration `it`, radians: uniform in [-max_deg, max_deg] degrees, 0 when
-/// `max_deg` is 0.
-pub(crate) fn turn_angle(max_deg: f64, seed: u64, it: u64, k: usize) -> f64 {
-    if max_deg == 0.0 {
+/// The turn of the `k`-th sample of iteration `it`, radians: with probability `fraction`, uniform in
+/// [-max_deg, max_deg] degrees, else 0; 0 when `max_deg` is 0. The angle is drawn first and the coin after it,
+/// so `fraction` 1 draws what it drew before the coin existed.
+pub(crate) fn turn_angle(max_deg: f64, fraction: f64, seed: u64, it: u64, k: usize) -> f64 {
+    if max_deg == 0.0 || fraction <= 0.0 {
         return 0.0;
     }
     use rand::Rng;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7475_726e_0000_0000 ^ it.wrapping_mul(1024).wrapping_add(k as u64));
-    rng.random_range(-max_deg..=max_deg).to_radians()
+    let angle = rng.random_range(-max_deg..=max_deg).to_radians();
+    if fraction < 1.0 && rng.random::<f64>() >= fraction {
+        return 0.0;
+    }
+    angle
 }
 
 /// Sample indices of iteration `it`: a permutation of all samples per epoch, drawn from `(seed, epoch)`.
@@ -363,6 +372,9 @@ fn loss_curve(history: &[LossPoint], path: &Path) -> Result<()> {
 pub fn train(a: &TrainArgs) -> Result<()> {
     if !(0.0..=180.0).contains(&a.turn_deg) {
         bail!("--turn-deg {}: must be between 0 and 180 degrees", a.turn_deg);
+    }
+    if !(0.0..=1.0).contains(&a.turn_fraction) {
+        bail!("--turn-fraction {}: must be between 0 and 1", a.turn_fraction);
     }
     let loss_weights = a.loss_weights.as_deref().map(parse_loss_weights).transpose()?;
     let set = TrainSet::open(&a.data)?;
@@ -519,7 +531,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             bail!("interrupted at iteration {}; the checkpoint is saved, continue with --resume", trainer.iteration);
         }
         let idx = batch_indices(train_ids.len(), cfg.train.batch_size, cfg.train.seed, trainer.iteration);
-        let loaded: Vec<_> = idx.iter().enumerate().map(|(k, &i)| set.load_turned(&train_ids[i], turn_angle(a.turn_deg, cfg.train.seed, trainer.iteration, k))).collect::<Result<_>>()?;
+        let loaded: Vec<_> = idx.iter().enumerate().map(|(k, &i)| set.load_turned(&train_ids[i], turn_angle(a.turn_deg, a.turn_fraction, cfg.train.seed, trainer.iteration, k))).collect::<Result<_>>()?;
         let samples: Vec<&spagnn::TrainSample> = loaded.iter().map(|l| &l.sample).collect();
         let (point, _) = match trainer.step(&samples) {
             Ok(p) => p,

@@ -446,11 +446,18 @@ mod tests {
 
     #[test]
     fn turn_angles_are_drawn_in_range_and_repeat() {
-        assert_eq!(crate::cmd_train::turn_angle(0.0, 3, 10, 0), 0.0);
-        let a: Vec<f64> = (0..64).map(|k| crate::cmd_train::turn_angle(45.0, 3, 10, k)).collect();
+        use crate::cmd_train::turn_angle;
+        assert_eq!(turn_angle(0.0, 1.0, 3, 10, 0), 0.0);
+        let a: Vec<f64> = (0..64).map(|k| turn_angle(45.0, 1.0, 3, 10, k)).collect();
         assert!(a.iter().all(|t| t.abs() <= 45f64.to_radians()));
         assert!(a.iter().any(|&t| t > 0.3) && a.iter().any(|&t| t < -0.3), "spread over the range: {a:?}");
-        assert_eq!(a[5], crate::cmd_train::turn_angle(45.0, 3, 10, 5), "the same draw again");
+        assert_eq!(a[5], turn_angle(45.0, 1.0, 3, 10, 5), "the same draw again");
         assert_ne!(a[5], a[6]);
+        // --turn-fraction: about that share of the samples turned, each by the angle fraction 1 draws.
+        let half: Vec<f64> = (0..400).map(|k| turn_angle(45.0, 0.5, 3, 10, k)).collect();
+        let turned = half.iter().filter(|&&t| t != 0.0).count();
+        assert!((150..=250).contains(&turned), "{turned} of 400 turned at fraction 0.5");
+        assert!(half.iter().zip(0..).all(|(&t, k)| t == 0.0 || t == turn_angle(45.0, 1.0, 3, 10, k)));
+        assert!((0..64).all(|k| turn_angle(45.0, 0.0, 3, 10, k) == 0.0));
     }
 }
