@@ -86,8 +86,11 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64", "hdl32"]),
             ego: s(&["yield"]),
             frames: Some(200),
-            // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone.
-            checkpoints: [("spagnn".to_string(), PathBuf::from("models/spagnn_stage2_cpu"))].into_iter().collect(),
+            // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone. The
+            // detect-track-forecast rows take their detections from that checkpoint too, so every learned row of
+            // the table sees through one detector (the frozen backbone the second stages were trained on),
+            // whichever `models/spagnn_cpu` the main job ships.
+            checkpoints: ["spagnn", "d+t+cv", "d+t+ctrv"].iter().map(|p| (p.to_string(), PathBuf::from("models/spagnn_stage2_cpu"))).collect(),
         }),
         // The forecast-aware ego across the library (hwenv_highway left out: its oracle's look-ahead steps 50
         // highway-env vehicles 30 times a frame, about 1 s per frame).
