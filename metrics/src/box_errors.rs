@@ -12,9 +12,9 @@
 //! An actor is *oblique* when its heading in the ego's frame is more than 10 degrees from both axes: the BEV grid
 //! is axis-aligned with the ego, and most roads of a scenario run along or across it.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::FRAC_PI_2;
 
-use scene::{OrientedBox, rotated_iou};
+use scene::{OrientedBox, rotated_iou, wrap_angle};
 use serde::Serialize;
 
 use crate::records::FrameRecord;
@@ -91,16 +91,9 @@ pub struct BoxErrors {
     pub oblique: Option<AtIou07>,
 }
 
-/// `a` wrapped to (-pi, pi].
-fn wrap(a: f64) -> f64 {
-    let r = a.rem_euclid(2.0 * PI);
-    if r > PI { r - 2.0 * PI } else { r }
-}
-
 /// `a` wrapped to (-pi/2, pi/2] (a heading modulo a half turn).
 fn wrap_half(a: f64) -> f64 {
-    let r = a.rem_euclid(PI);
-    if r > FRAC_PI_2 { r - PI } else { r }
+    wrap_angle(2.0 * a) / 2.0
 }
 
 /// Whether a heading, relative to the ego's, is more than [`OBLIQUE_DEG`] from both axes.
@@ -145,7 +138,7 @@ pub fn box_errors(frames: &[FrameRecord], score_threshold: f64) -> BoxErrors {
             len.push(d.length - g.length);
             wid.push(d.width - g.width);
             head.push(wrap_half(d.heading - g.heading).to_degrees());
-            if wrap(d.heading - g.heading).abs() > FRAC_PI_2 {
+            if wrap_angle(d.heading - g.heading).abs() > FRAC_PI_2 {
                 flipped += 1;
             }
             let centred = OrientedBox { x: g.x, y: g.y, ..*d };
@@ -179,6 +172,7 @@ pub fn box_errors(frames: &[FrameRecord], score_threshold: f64) -> BoxErrors {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
     use crate::matching::tests::{actor, car, det, frame};
     use crate::records::BoxRecord;
 
