@@ -31,6 +31,10 @@ pub struct TrainArgs {
     /// The training set (made by `harness generate`).
     #[arg(long)]
     data: PathBuf,
+    /// More training samples: the train split of another `generate` set on the same grid (any LiDAR profile;
+    /// repeatable). Validation stays on --data's val split.
+    #[arg(long, value_name = "DIR")]
+    extra_data: Vec<PathBuf>,
     /// Model preset: paper, cpu or tiny.
     #[arg(long, default_value = "cpu")]
     preset: String,
@@ -154,7 +158,8 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
         bail!("{}: no frames to score (the val split is empty)", a.data.display());
     }
     eprintln!("validate: {} on {} val frames of {} ({compute} backend)", a.checkpoint.display(), ids.len(), a.data.display());
-    let (report, frames) = validate(&loaded.model, &loaded.config, &set, &ids, &device)?;
+    let (report, scored) = validate_detailed(&loaded.model, &loaded.config, &set, &ids, &device)?;
+    let frames: Vec<FrameRecord> = scored.iter().map(|s| s.record.clone()).collect();
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut jsonl = Vec::new();
     for f in &frames {
@@ -182,6 +187,9 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     let errors: Vec<metrics::BoxErrors> = [report.operating_point.score_threshold, 0.5].iter().map(|&s| metrics::box_errors(&frames, s)).collect();
     spagnn::checkpoint::write_atomic(&a.out.join("box_errors.json"), &crate::results::to_json(&errors)?)?;
     println!("{}", box_errors_table(&errors));
+    let by_sequence = detection_by_sequence(&scored);
+    spagnn::checkpoint::write_atomic(&a.out.join("detection_by_sequence.json"), &crate::results::to_json(&by_sequence)?)?;
+    println!("{}", sequence_table(&by_sequence));
     println!(
         "AP 0.5 {:.3} / 0.7 {:.3}, recall {:.2} at score {:.2}; L2 0/1/3 s {:.0}/{:.0}/{:.0} cm; heading 0/1/3 s {:.1}/{:.1}/{:.1} deg; collisions 0-1/0-3 s {:.1}/{:.1} per mille",
         report.detection.ap.iou_0_5,
@@ -323,7 +331,24 @@ fn validation_ids(all: &[String], want: usize, labelled: impl Fn(&str) -> bool) 
 /// Runs the model over `ids` and evaluates with the metrics crate (frames of different sequences are put
 /// 1000 s apart so that no future crosses a sequence).
 pub fn validate(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[String], device: &spagnn::Device) -> Result<(metrics::MetricsReport, Vec<FrameRecord>)> {
-    let mut frames = Vec::with_capacity(ids.len());
+    let (report, scored) = validate_detailed(model, cfg, set, ids, device)?;
+    Ok((report, scored.into_iter().map(|s| s.record).collect()))
+}
+
+/// One validation frame as scored, with what the per-sequence breakdown needs besides its record.
+pub struct ScoredFrame {
+    /// The record the metrics crate scored.
+    pub record: FrameRecord,
+    /// The sequence it comes from (`4way_stop_s0001`).
+    pub sequence: String,
+    /// Per actor of the record, whether its whole box lies inside the model's grid (an actor across the
+    /// border has part of its points cut off by the voxelizer: its box cannot be read from the input).
+    pub whole_in_grid: Vec<bool>,
+}
+
+/// [`validate`], keeping each frame's sequence and which actors lie wholly inside the grid.
+pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[String], device: &spagnn::Device) -> Result<(metrics::MetricsReport, Vec<ScoredFrame>)> {
+    let mut scored = Vec::with_capacity(ids.len());
     let mut seq_index: Vec<String> = Vec::new();
     for id in ids {
         let s = set.load(id)?;
@@ -335,11 +360,67 @@ pub fn validate(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[Strin
         });
         rec.frame += k as u64 * 100_000;
         rec.t = (rec.frame as f64) / 10.0;
-        frames.push(rec);
+        let lidar_from_world = s.world_from_lidar.inverse();
+        let whole_in_grid = rec.actors.iter().map(|a| box_corners(&a.bbox).iter().all(|&[x, y]| {
+            let [lx, ly] = lidar_from_world.apply(x, y);
+            set.grid.cell_of(lx, ly).is_some()
+        })).collect();
+        scored.push(ScoredFrame { record: rec, sequence: s.sequence.clone(), whole_in_grid });
     }
-    frames.sort_by_key(|f| f.frame);
+    scored.sort_by_key(|f| f.record.frame);
+    let frames: Vec<FrameRecord> = scored.iter().map(|s| s.record.clone()).collect();
     let report = evaluate(&frames, &EvalConfig::default()).context("evaluating the validation frames")?;
-    Ok((report, frames))
+    Ok((report, scored))
+}
+
+/// The four corners of a world-frame box.
+fn box_corners(b: &metrics::BoxRecord) -> [[f64; 2]; 4] {
+    let (s, c) = b.heading.sin_cos();
+    let (hl, hw) = (b.length / 2.0, b.width / 2.0);
+    [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)].map(|(dx, dy)| [b.x + c * dx - s * dy, b.y + s * dx + c * dy])
+}
+
+/// Detection AP of one sequence's frames (or of all), on all its evaluated actors and on those wholly inside the grid.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SequenceDetection {
+    /// The sequence, or `all`.
+    pub sequence: String,
+    /// Its validation frames.
+    pub frames: usize,
+    /// Every evaluated actor (as metrics.json).
+    pub all_actors: metrics::SubsetDetection,
+    /// Only the actors whose whole box lies inside the grid; those across its border are ignored.
+    pub whole_box_in_grid: metrics::SubsetDetection,
+}
+
+/// Detection AP per validation sequence, then over all of them.
+pub fn detection_by_sequence(scored: &[ScoredFrame]) -> Vec<SequenceDetection> {
+    let mut names: Vec<&str> = Vec::new();
+    for s in scored {
+        if !names.contains(&s.sequence.as_str()) {
+            names.push(&s.sequence);
+        }
+    }
+    let row = |name: &str, part: Vec<&ScoredFrame>| {
+        let frames: Vec<FrameRecord> = part.iter().map(|s| s.record.clone()).collect();
+        // Actor ids are unique within a frame: the flag is found by id.
+        let inside = |i: usize, a: &metrics::ActorRecord| part[i].record.actors.iter().zip(&part[i].whole_in_grid).any(|(b, &w)| w && b.id == a.id);
+        SequenceDetection { sequence: name.to_string(), frames: frames.len(), all_actors: metrics::detection_where(&frames, |_, _| true), whole_box_in_grid: metrics::detection_where(&frames, inside) }
+    };
+    let mut rows: Vec<SequenceDetection> = names.iter().map(|&n| row(n, scored.iter().filter(|s| s.sequence == n).collect())).collect();
+    rows.push(row("all", scored.iter().collect()));
+    rows
+}
+
+/// The per-sequence table as Markdown.
+fn sequence_table(rows: &[SequenceDetection]) -> String {
+    let cell = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into());
+    let mut t = String::from("| sequence | frames | ground truth | AP 0.5 | AP 0.7 | whole box in the grid: ground truth | AP 0.5 | AP 0.7 |\n|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        let (a, w) = (&r.all_actors, &r.whole_box_in_grid);
+        t.push_str(&format!("| {} | {} | {} | {} | {} | {} | {} | {} |\n", r.sequence, r.frames, a.num_gt, cell(a.ap_0_5), cell(a.ap_0_7), w.num_gt, cell(w.ap_0_5), cell(w.ap_0_7)));
+    }
+    t
 }
 
 fn loss_curve(history: &[LossPoint], path: &Path) -> Result<()> {
@@ -378,16 +459,36 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     }
     let loss_weights = a.loss_weights.as_deref().map(parse_loss_weights).transpose()?;
     let set = TrainSet::open(&a.data)?;
-    let mut train_ids = set.ids("train")?;
+    // Every set that gives training samples: --data first, then each --extra-data; a sample is (set, id).
+    let mut dirs: Vec<&Path> = vec![a.data.as_path()];
+    let mut sets: Vec<TrainSet> = Vec::new();
+    for dir in &a.extra_data {
+        let extra = TrainSet::open(dir)?;
+        if extra.input != set.input {
+            bail!("--extra-data {}: its grid or map channels ({:?}) differ from --data {}'s ({:?})", dir.display(), extra.input, a.data.display(), set.input);
+        }
+        dirs.push(dir);
+        sets.push(extra);
+    }
+    let extra_shas: Vec<String> = a.extra_data.iter().map(|d| file_sha256(&d.join("manifest.json"))).collect::<Result<_>>()?;
+    let sets: Vec<&TrainSet> = std::iter::once(&set).chain(sets.iter()).collect();
+    let mut train_ids: Vec<(usize, String)> = Vec::new();
+    for (k, s) in sets.iter().enumerate() {
+        let ids = s.ids("train")?;
+        if k > 0 && ids.is_empty() {
+            bail!("--extra-data {}: its train split is empty", dirs[k].display());
+        }
+        train_ids.extend(ids.into_iter().map(|id| (k, id)));
+    }
     if let Some(only) = &a.only {
         let text = std::fs::read_to_string(only).with_context(|| format!("--only {}", only.display()))?;
-        train_ids = text.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect();
+        train_ids = text.lines().map(str::trim).filter(|l| !l.is_empty()).map(|id| (0, id.to_string())).collect();
     }
     if a.only.is_none() && a.empty_fraction < 1.0 {
         let keep_every = if a.empty_fraction <= 0.0 { usize::MAX } else { (1.0 / a.empty_fraction).round().max(1.0) as usize };
         let mut empty_seen = 0usize;
-        train_ids.retain(|id| {
-            let labelled = std::fs::metadata(a.data.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(true);
+        train_ids.retain(|(k, id)| {
+            let labelled = std::fs::metadata(dirs[*k].join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(true);
             if labelled {
                 return true;
             }
@@ -418,6 +519,11 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         }
         eprintln!("train: resuming {} at iteration {}{}", a.out.display(), t.iteration, if t.fresh_optimizer { " with a fresh Adam state (the checkpoint holds weights only)" } else { "" });
         let mut t = t;
+        for sha in &extra_shas {
+            if !t.state.extra_data_manifest_sha256.contains(sha) {
+                t.state.extra_data_manifest_sha256.push(sha.clone());
+            }
+        }
         // The provenance: every command that trained this checkpoint, one per line.
         if t.state.command.lines().last() != Some(command.as_str()) {
             t.state.command = if t.state.command.is_empty() { command.clone() } else { format!("{}\n{command}", t.state.command) };
@@ -467,6 +573,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         };
         t.state.command = command.clone();
         t.state.data_manifest_sha256 = manifest_sha.clone();
+        t.state.extra_data_manifest_sha256 = extra_shas.clone();
         t
     };
     let cfg = trainer.config.clone();
@@ -531,7 +638,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             bail!("interrupted at iteration {}; the checkpoint is saved, continue with --resume", trainer.iteration);
         }
         let idx = batch_indices(train_ids.len(), cfg.train.batch_size, cfg.train.seed, trainer.iteration);
-        let loaded: Vec<_> = idx.iter().enumerate().map(|(k, &i)| set.load_turned(&train_ids[i], turn_angle(a.turn_deg, a.turn_fraction, cfg.train.seed, trainer.iteration, k))).collect::<Result<_>>()?;
+        let loaded: Vec<_> = idx.iter().enumerate().map(|(k, &i)| sets[train_ids[i].0].load_turned(&train_ids[i].1, turn_angle(a.turn_deg, a.turn_fraction, cfg.train.seed, trainer.iteration, k))).collect::<Result<_>>()?;
         let samples: Vec<&spagnn::TrainSample> = loaded.iter().map(|l| &l.sample).collect();
         let (point, _) = match trainer.step(&samples) {
             Ok(p) => p,
@@ -574,4 +681,56 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         if val_ids.is_empty() { "" } else { ", metrics.json" }
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use metrics::{ActorRecord, BoxRecord, DetectionRecord, EgoPose};
+
+    fn car(x: f64) -> BoxRecord {
+        BoxRecord { x, y: 0.0, heading: 0.0, length: 4.0, width: 2.0 }
+    }
+
+    fn scored(frame: u64, sequence: &str, actors: &[(&str, f64, bool)], dets: &[(f64, f64)]) -> ScoredFrame {
+        let record = FrameRecord {
+            frame,
+            t: frame as f64 * 0.1,
+            ego: EgoPose { x: 0.0, y: -50.0, heading: 0.0, in_junction: false },
+            actors: actors.iter().map(|&(id, x, _)| ActorRecord { id: id.into(), bbox: car(x), visible: true, points: 40, in_range: true }).collect(),
+            detections: dets.iter().map(|&(score, x)| DetectionRecord { score, bbox: car(x), gt_id: None, forecast: Vec::new() }).collect(),
+        };
+        ScoredFrame { record, sequence: sequence.into(), whole_in_grid: actors.iter().map(|a| a.2).collect() }
+    }
+
+    #[test]
+    fn each_sequence_is_scored_alone_and_border_actors_can_be_left_out() {
+        // Sequence a: one actor found exactly. Sequence b: one found exactly, one across the border found 1 m
+        // off (IoU 0.6: a true positive at 0.5, a false positive at 0.7) and scored highest.
+        let frames = vec![
+            scored(0, "a_s0001", &[("x", 0.0, true)], &[(0.9, 0.0)]),
+            scored(100_000, "b_s0001", &[("y", 0.0, true), ("z", 20.0, false)], &[(0.7, 0.0), (0.95, 21.0)]),
+        ];
+        let rows = detection_by_sequence(&frames);
+        let names: Vec<&str> = rows.iter().map(|r| r.sequence.as_str()).collect();
+        assert_eq!(names, ["a_s0001", "b_s0001", "all"]);
+        assert_eq!((rows[0].frames, rows[0].all_actors.num_gt, rows[0].all_actors.ap_0_7), (1, 1, Some(1.0)));
+        // b at 0.7: the border actor's detection is a false positive ahead of the true one: AP 0.5 x 0.5.
+        assert_eq!((rows[1].all_actors.num_gt, rows[1].all_actors.ap_0_5, rows[1].all_actors.ap_0_7), (2, Some(1.0), Some(0.25)));
+        // Without it, at 0.5 its detection falls on an ignored actor; at 0.7 it is still a false positive.
+        assert_eq!((rows[1].whole_box_in_grid.num_gt, rows[1].whole_box_in_grid.ap_0_5, rows[1].whole_box_in_grid.ap_0_7), (1, Some(1.0), Some(0.5)));
+        // All: the same as the metrics crate on both frames at once.
+        let all_frames: Vec<FrameRecord> = frames.iter().map(|s| s.record.clone()).collect();
+        assert_eq!(rows[2].all_actors, metrics::detection_where(&all_frames, |_, _| true));
+        assert_eq!((rows[2].frames, rows[2].all_actors.num_gt, rows[2].whole_box_in_grid.num_gt), (2, 3, 2));
+    }
+
+    #[test]
+    fn box_corners_turn_with_the_heading() {
+        let b = BoxRecord { x: 10.0, y: 5.0, heading: std::f64::consts::FRAC_PI_2, length: 4.0, width: 2.0 };
+        let c = box_corners(&b);
+        // Heading +90 deg: the front is +y; the front-left corner is at (x - 1, y + 2).
+        assert!((c[0][0] - 9.0).abs() < 1e-12 && (c[0][1] - 7.0).abs() < 1e-12, "{c:?}");
+        assert!((c[2][0] - 11.0).abs() < 1e-12 && (c[2][1] - 3.0).abs() < 1e-12, "{c:?}");
+    }
 }

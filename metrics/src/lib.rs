@@ -26,7 +26,7 @@ mod validate;
 
 pub use bessel::{i1_over_i0, log_i0, log_i0e};
 pub use box_errors::{AtIou07, BoxErrors, OBLIQUE_DEG, Spread, box_errors, is_oblique};
-pub use by_points::{POINTS_BUCKETS, PointsBucket, detection_by_points};
+pub use by_points::{POINTS_BUCKETS, PointsBucket, SubsetDetection, detection_by_points, detection_where};
 pub use collision::{
     COLLISION_HORIZONS_S, CollisionRates, TrajectoryCollision, collision_rates, first_collision_times,
 };

@@ -86,6 +86,10 @@ pub struct TrainState {
     pub command: String,
     /// sha256 of the training set's manifest.
     pub data_manifest_sha256: String,
+    /// sha256 of the manifest of each set that added training samples (`harness train --extra-data`), in the
+    /// order first used.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub extra_data_manifest_sha256: Vec<String>,
 }
 
 /// sha256 of bytes, hex.
