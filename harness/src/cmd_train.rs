@@ -361,7 +361,7 @@ pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids
         rec.frame += k as u64 * 100_000;
         rec.t = (rec.frame as f64) / 10.0;
         let lidar_from_world = s.world_from_lidar.inverse();
-        let whole_in_grid = rec.actors.iter().map(|a| box_corners(&a.bbox).iter().all(|&[x, y]| {
+        let whole_in_grid = rec.actors.iter().map(|a| a.bbox.to_oriented_box().corners().iter().all(|&[x, y]| {
             let [lx, ly] = lidar_from_world.apply(x, y);
             set.grid.cell_of(lx, ly).is_some()
         })).collect();
@@ -371,13 +371,6 @@ pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids
     let frames: Vec<FrameRecord> = scored.iter().map(|s| s.record.clone()).collect();
     let report = evaluate(&frames, &EvalConfig::default()).context("evaluating the validation frames")?;
     Ok((report, scored))
-}
-
-/// The four corners of a world-frame box.
-fn box_corners(b: &metrics::BoxRecord) -> [[f64; 2]; 4] {
-    let (s, c) = b.heading.sin_cos();
-    let (hl, hw) = (b.length / 2.0, b.width / 2.0);
-    [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)].map(|(dx, dy)| [b.x + c * dx - s * dy, b.y + s * dx + c * dy])
 }
 
 /// Detection AP of one sequence's frames (or of all), on all its evaluated actors and on those wholly inside the grid.
@@ -726,9 +719,9 @@ mod tests {
     }
 
     #[test]
-    fn box_corners_turn_with_the_heading() {
+    fn the_grid_test_reads_the_corners_turned_with_the_heading() {
         let b = BoxRecord { x: 10.0, y: 5.0, heading: std::f64::consts::FRAC_PI_2, length: 4.0, width: 2.0 };
-        let c = box_corners(&b);
+        let c = b.to_oriented_box().corners();
         // Heading +90 deg: the front is +y; the front-left corner is at (x - 1, y + 2).
         assert!((c[0][0] - 9.0).abs() < 1e-12 && (c[0][1] - 7.0).abs() < 1e-12, "{c:?}");
         assert!((c[2][0] - 11.0).abs() < 1e-12 && (c[2][1] - 3.0).abs() < 1e-12, "{c:?}");
