@@ -209,6 +209,37 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
 }
 
 /// The by-points buckets as a Markdown table.
+/// `harness average`: the mean weights of checkpoints along one run.
+#[derive(Args)]
+pub struct AverageArgs {
+    /// A checkpoint folder (repeat: two or more, one configuration and training set, e.g. snapshots of one run
+    /// taken every N iterations at a low learning rate).
+    #[arg(long = "checkpoint", required = true)]
+    checkpoints: Vec<PathBuf>,
+    /// Output folder (new): config.json, model.bpk, state.json (the latest checkpoint's, with this command
+    /// added), grid.json, loss_curve.png; no optimizer state.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `harness average`: Polyak averaging of checkpoints; the result loads as any checkpoint (`--resume`
+/// continues from it with a fresh Adam state).
+pub fn average(a: &AverageArgs) -> Result<()> {
+    let command = std::iter::once("harness".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let grids: Vec<Option<Vec<u8>>> = a.checkpoints.iter().map(|d| std::fs::read(d.join("grid.json")).ok()).collect();
+    if grids.iter().any(|g| g != &grids[0]) {
+        bail!("the checkpoints' grid.json files differ: they were not trained on one grid");
+    }
+    let device = spagnn::Device::flex();
+    let state = spagnn::checkpoint::average(&a.checkpoints, &a.out, &device, &command).context("averaging the checkpoints")?;
+    if let Some(grid) = &grids[0] {
+        spagnn::checkpoint::write_atomic(&a.out.join("grid.json"), grid)?;
+    }
+    loss_curve(&state.history, &a.out.join("loss_curve.png"))?;
+    eprintln!("average: {} checkpoints -> {} (iteration {}, weights sha256 {})", a.checkpoints.len(), a.out.display(), state.iteration, &state.model_sha256[..12]);
+    Ok(())
+}
+
 fn points_table(buckets: &[metrics::PointsBucket]) -> String {
     let cell = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into());
     let mut t = String::from("| LiDAR points on the actor | ground truth | AP 0.5 | AP 0.7 | highest recall (IoU 0.5) |\n|---|---|---|---|---|\n");

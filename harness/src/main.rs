@@ -60,6 +60,8 @@ enum Command {
     Train(cmd_train::TrainArgs),
     /// Score a checkpoint on a training set's held-out frames (frames.jsonl, metrics.json and plots).
     Validate(cmd_train::ValidateArgs),
+    /// Average the weights of checkpoints along one run (Polyak averaging) into a new checkpoint.
+    Average(cmd_train::AverageArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Benchmarks, each beside its peer, printing both and the ratio.
@@ -79,6 +81,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => cmd_record::inspect(&a),
         Command::Train(a) => cmd_train::train(&a),
         Command::Validate(a) => cmd_train::validate_checkpoint(&a),
+        Command::Average(a) => cmd_train::average(&a),
         Command::Sweep(a) => cmd_sweep::sweep(&a),
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),

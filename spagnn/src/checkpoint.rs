@@ -7,9 +7,9 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use burn::module::Module;
+use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
 use burn::store::ModuleRecord;
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -229,4 +229,87 @@ pub fn load(dir: &Path, device: &Device, optimizer: bool) -> Result<Loaded, Chec
         None
     };
     Ok(Loaded { config, model, state, optimizer, model_sha256 })
+}
+
+/// Every float parameter of a module, in visiting order, as (shape, values).
+struct Collect(Vec<(Vec<usize>, Vec<f32>)>);
+
+impl ModuleVisitor for Collect {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        let t = param.val();
+        let shape = t.dims().to_vec();
+        let values = t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+        self.0.push((shape, values));
+    }
+}
+
+/// Replaces the float parameters, in visiting order, by the given values.
+struct Replace(std::vec::IntoIter<Vec<f32>>);
+
+impl ModuleMapper for Replace {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let Some(values) = self.0.next() else { return param };
+        param.map(|t| {
+            let dims = t.dims();
+            Tensor::<D>::from_data(TensorData::new(values, dims), &t.device())
+        })
+    }
+}
+
+/// The mean of the weights of `models` (one configuration), parameter by parameter, summed in f64 in the order
+/// given: Polyak averaging of checkpoints along one run. GroupNorm keeps no running statistics, so the mean
+/// needs nothing recomputed. Errors when the models do not have the same parameters.
+pub fn average_models(models: &[Spagnn]) -> Result<Spagnn, String> {
+    let Some(first) = models.first() else { return Err("no models to average".into()) };
+    let collected: Vec<Vec<(Vec<usize>, Vec<f32>)>> = models
+        .iter()
+        .map(|m| {
+            let mut c = Collect(Vec::new());
+            m.visit(&mut c);
+            c.0
+        })
+        .collect();
+    let reference = &collected[0];
+    for (k, c) in collected.iter().enumerate().skip(1) {
+        if c.len() != reference.len() || c.iter().zip(reference).any(|(a, b)| a.0 != b.0 || a.1.len() != b.1.len()) {
+            return Err(format!("model {} has other parameters than model 0", k + 1));
+        }
+    }
+    let n = models.len() as f64;
+    let means: Vec<Vec<f32>> = (0..reference.len())
+        .map(|i| {
+            (0..reference[i].1.len())
+                .map(|j| (collected.iter().map(|c| c[i].1[j] as f64).sum::<f64>() / n) as f32)
+                .collect()
+        })
+        .collect();
+    Ok(first.clone().map(&mut Replace(means.into_iter())))
+}
+
+/// Averages the checkpoints in `dirs` (one configuration, one training set) into `out`, a new folder: their mean
+/// weights ([`average_models`]), the state of the one with the most iterations (its iteration, loss history and
+/// validations) with `command` added to its commands, no optimizer state. `out` must not hold a checkpoint.
+pub fn average(dirs: &[PathBuf], out: &Path, device: &Device, command: &str) -> Result<TrainState, CheckpointError> {
+    if dirs.len() < 2 {
+        return Err(invalid(out, "averaging needs at least two checkpoints"));
+    }
+    if out.join(STATE_FILE).exists() {
+        return Err(invalid(out, "already holds a checkpoint: choose another output folder"));
+    }
+    let loaded: Vec<Loaded> = dirs.iter().map(|d| load(d, device, false)).collect::<Result<_, _>>()?;
+    let first = &loaded[0];
+    for (dir, l) in dirs.iter().zip(&loaded).skip(1) {
+        if l.config != first.config {
+            return Err(invalid(&dir.join(CONFIG_FILE), format!("its configuration differs from {}'s", dirs[0].display())));
+        }
+        if (&l.state.data_manifest_sha256, &l.state.extra_data_manifest_sha256) != (&first.state.data_manifest_sha256, &first.state.extra_data_manifest_sha256) {
+            return Err(invalid(&dir.join(STATE_FILE), format!("it was trained on other data than {}", dirs[0].display())));
+        }
+    }
+    let models: Vec<Spagnn> = loaded.iter().map(|l| l.model.clone()).collect();
+    let mean = average_models(&models).map_err(|e| invalid(out, e))?;
+    let last = loaded.iter().max_by_key(|l| l.state.iteration).unwrap_or(first);
+    let mut state = last.state.clone();
+    state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
+    save(out, &first.config, &mean, None, &state)
 }

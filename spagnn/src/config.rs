@@ -124,6 +124,11 @@ pub struct DetectConfig {
     pub anchor_length_m: f32,
     /// Mean box width of the anchors, metres.
     pub anchor_width_m: f32,
+    /// Box voting after NMS (inference): each kept box becomes the score-weighted mean of the top-k candidates
+    /// whose rotated IoU with it is at least this and whose heading is within 90 deg of it (None: off, as in
+    /// the paper). Every positive anchor regresses the whole box, so their mean is less noisy than the best one.
+    #[serde(default)]
+    pub vote_iou: Option<f64>,
 }
 
 /// The Rotated RoI region and resolution.
@@ -251,7 +256,7 @@ impl SpagnnConfig {
             stem_stride: 2,
             header_layers: 4,
             header_width: 256,
-            detect: DetectConfig { top_k: 200, nms_iou: 0.1, score_threshold: 0.05, anchor_length_m: 4.5, anchor_width_m: 2.0 },
+            detect: DetectConfig { top_k: 200, nms_iou: 0.1, score_threshold: 0.05, anchor_length_m: 4.5, anchor_width_m: 2.0, vote_iou: None },
             rroi: RroiRegion { ahead_m: 31.0, behind_m: 10.0, half_width_m: 12.5, pixel_m: 1.0 },
             gnn: GnnConfig { steps: 3, cnn_r_widths: [256, 384, 512], mlp_hidden: 256, edge_hidden: 256, state_embed: 64 },
             future_steps: FUTURE_STEPS,
@@ -324,6 +329,11 @@ impl SpagnnConfig {
         }
         if self.stem_stride == 0 || self.header_width == 0 || self.header_layers == 0 {
             return bad("stem_stride, header_layers and header_width must be >= 1".into());
+        }
+        if let Some(v) = self.detect.vote_iou {
+            if !(v > self.detect.nms_iou && v <= 1.0) {
+                return bad(format!("detect: vote_iou {v} must lie in (nms_iou {}, 1]", self.detect.nms_iou));
+            }
         }
         if self.detect.top_k == 0 || !(0.0..=1.0).contains(&self.detect.nms_iou) {
             return bad(format!("detect: top_k {} and nms_iou {} (0..1)", self.detect.top_k, self.detect.nms_iou));
@@ -478,5 +488,21 @@ mod tests {
         other.nx = 200;
         let err = c.check_input(&other).unwrap_err().to_string();
         assert!(err.contains("175") && err.contains("200"), "{err}");
+    }
+
+    #[test]
+    fn vote_iou_is_optional_and_checked() {
+        let c = SpagnnConfig::cpu(cpu_input());
+        assert_eq!(c.detect.vote_iou, None, "the paper decodes without voting");
+        // A config.json written before the field existed still loads, with voting off.
+        let mut json = serde_json::to_value(&c).unwrap();
+        json["detect"].as_object_mut().unwrap().remove("vote_iou");
+        let old: SpagnnConfig = serde_json::from_value(json).unwrap();
+        assert_eq!(old.detect.vote_iou, None);
+        for (v, ok) in [(0.5, true), (1.0, true), (0.1, false), (0.05, false), (1.2, false), (f64::NAN, false)] {
+            let mut d = c.clone();
+            d.detect.vote_iou = Some(v);
+            assert_eq!(d.validate().is_ok(), ok, "vote_iou {v}");
+        }
     }
 }

@@ -130,12 +130,13 @@ fn sigmoid(x: f32) -> f32 {
 }
 
 /// Decodes one sample: the `top_k` anchors by score, their boxes, greedy NMS at `nms_iou` (a box is dropped when
-/// its IoU with a kept, higher-scored box exceeds the threshold), then those with score >= `score_threshold`.
+/// its IoU with a kept, higher-scored box exceeds the threshold), box voting at `vote_iou` if given (see
+/// [`vote`]), then those with score >= `score_threshold`.
 /// Ties in score keep the anchor order, so the result is deterministic.
 ///
 /// # Shapes
 /// `logits`: `h * w` values (row-major); `boxes`: `6 * h * w` (channel-major, `[6, h, w]`).
-pub fn decode(anchors: &Anchors, logits: &[f32], boxes: &[f32], top_k: usize, nms_iou: f64, score_threshold: f32) -> Vec<Detection> {
+pub fn decode(anchors: &Anchors, logits: &[f32], boxes: &[f32], top_k: usize, nms_iou: f64, vote_iou: Option<f64>, score_threshold: f32) -> Vec<Detection> {
     let n = anchors.len();
     let mut order: Vec<usize> = (0..n.min(logits.len())).collect();
     let key = |i: usize| if logits[i].is_nan() { f32::NEG_INFINITY } else { logits[i] };
@@ -151,7 +152,50 @@ pub fn decode(anchors: &Anchors, logits: &[f32], boxes: &[f32], top_k: usize, nm
         })
         .filter(|d| [d.bbox.x, d.bbox.y, d.bbox.heading, d.bbox.length, d.bbox.width].iter().all(|v| v.is_finite()))
         .collect();
-    nms(candidates, nms_iou).into_iter().filter(|d| d.score >= score_threshold).collect()
+    let kept = nms(candidates.clone(), nms_iou);
+    let kept = match vote_iou {
+        Some(t) => vote(kept, &candidates, t),
+        None => kept,
+    };
+    kept.into_iter().filter(|d| d.score >= score_threshold).collect()
+}
+
+/// Box voting: each kept detection's box is replaced by the score-weighted mean of the `candidates` whose rotated
+/// IoU with it is at least `vote_iou` and whose heading lies within 90 deg of its own (the kept box is one of them);
+/// centre and log sizes are averaged, the heading through its unit vector. Scores are unchanged. With `vote_iou`
+/// above the NMS threshold no candidate votes for two kept boxes.
+pub fn vote(kept: Vec<Detection>, candidates: &[Detection], vote_iou: f64) -> Vec<Detection> {
+    let shapes: Vec<OrientedBox> = candidates.iter().map(|c| c.bbox.to_oriented()).collect();
+    kept.into_iter()
+        .map(|d| {
+            let k = d.bbox.to_oriented();
+            let (mut sw, mut x, mut y, mut lw, mut ll, mut s, mut c) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+            for (cand, shape) in candidates.iter().zip(&shapes) {
+                let aligned = (cand.bbox.heading - d.bbox.heading).cos() > 0.0;
+                if aligned && rotated_iou(&k, shape) >= vote_iou {
+                    let w = cand.score as f64;
+                    sw += w;
+                    x += w * cand.bbox.x as f64;
+                    y += w * cand.bbox.y as f64;
+                    lw += w * (cand.bbox.width as f64).ln();
+                    ll += w * (cand.bbox.length as f64).ln();
+                    s += w * (cand.bbox.heading as f64).sin();
+                    c += w * (cand.bbox.heading as f64).cos();
+                }
+            }
+            if !(sw > 0.0) || !(s.hypot(c) > 0.0) {
+                return d;
+            }
+            let bbox = BevBox {
+                x: (x / sw) as f32,
+                y: (y / sw) as f32,
+                width: (lw / sw).exp() as f32,
+                length: (ll / sw).exp() as f32,
+                heading: s.atan2(c) as f32,
+            };
+            Detection { score: d.score, bbox }
+        })
+        .collect()
 }
 
 /// Greedy NMS over detections sorted by descending score.
@@ -344,6 +388,24 @@ mod tests {
     }
 
     #[test]
+    fn voting_averages_the_overlapping_candidates() {
+        let b = |x: f32, heading: f32, length: f32, score: f32| Detection { score, bbox: BevBox { x, y: 0.0, heading, length, width: 2.0 } };
+        // Two aligned voters at IoU >= 0.5 with the kept box, one flipped (heading pi) and one far away.
+        let cands = vec![b(0.0, 0.1, 4.0, 0.6), b(0.6, -0.1, 4.0 * 1.21, 0.3), b(0.2, std::f32::consts::PI, 4.0, 0.3), b(10.0, 0.0, 4.0, 0.3)];
+        let kept = nms(cands.clone(), 0.1);
+        assert_eq!(kept.len(), 2);
+        let v = vote(kept, &cands, 0.5);
+        let d = &v[0];
+        assert_eq!(d.score, 0.6);
+        // x: (0.6 * 0 + 0.3 * 0.6) / 0.9; length: exp((0.6 ln 4 + 0.3 ln 4.84) / 0.9) = 4 * 1.1^(2/3) (= 4.3...)
+        assert!((d.bbox.x - 0.2).abs() < 1e-5, "{d:?}");
+        assert!((d.bbox.length - 4.0 * 1.1f32.powf(2.0 / 3.0)).abs() < 1e-4, "{d:?}");
+        // heading: atan2(0.6 sin 0.1 - 0.3 sin 0.1, (0.6 + 0.3) cos 0.1) = atan(tan(0.1) / 3)
+        assert!((d.bbox.heading - (0.1f32.tan() / 3.0).atan()).abs() < 1e-5, "{d:?}");
+        assert_eq!(v[1], cands[3], "a box without other voters stays as it was");
+    }
+
+    #[test]
     fn decode_takes_top_k_then_threshold() {
         let a = anchors();
         let n = a.len();
@@ -352,12 +414,12 @@ mod tests {
         logits[200] = 2.0;
         logits[100] = 1.0;
         let boxes = vec![0.0; 6 * n];
-        let dets = decode(&a, &logits, &boxes, 2, 0.1, 0.0);
+        let dets = decode(&a, &logits, &boxes, 2, 0.1, None, 0.0);
         assert_eq!(dets.len(), 2);
         assert!((dets[0].score - sigmoid(3.0)).abs() < 1e-6);
         let (x, y) = a.center(200 / a.w, 200 % a.w);
         assert_eq!((dets[1].bbox.x, dets[1].bbox.y), (x, y));
-        assert_eq!(decode(&a, &logits, &boxes, 200, 0.1, 0.8).len(), 2);
+        assert_eq!(decode(&a, &logits, &boxes, 200, 0.1, None, 0.8).len(), 2);
     }
 
     #[test]

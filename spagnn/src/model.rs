@@ -147,7 +147,7 @@ impl Spagnn {
         let boxes: Vec<f32> = out.boxes.clone().into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
         let n = h * w;
         (0..b)
-            .map(|s| decode(&anchors, &logits[s * n..(s + 1) * n], &boxes[s * 6 * n..(s + 1) * 6 * n], cfg.detect.top_k, cfg.detect.nms_iou, score_threshold))
+            .map(|s| decode(&anchors, &logits[s * n..(s + 1) * n], &boxes[s * 6 * n..(s + 1) * 6 * n], cfg.detect.top_k, cfg.detect.nms_iou, cfg.detect.vote_iou, score_threshold))
             .collect()
     }
 

@@ -277,6 +277,41 @@ mod tests {
     }
 
     #[test]
+    fn averaged_weights_are_the_parameterwise_mean() {
+        use burn::module::{ModuleVisitor, Param};
+        use burn::tensor::Tensor;
+        struct Firsts(Vec<f32>);
+        impl ModuleVisitor for Firsts {
+            fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+                self.0.push(p.val().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()[0]);
+            }
+        }
+        let firsts = |m: &Spagnn| {
+            let mut f = Firsts(Vec::new());
+            m.visit(&mut f);
+            f.0
+        };
+        let device = Device::flex();
+        let mut a = Trainer::new(SpagnnConfig::tiny(input()), &device);
+        let mut cfg_b = SpagnnConfig::tiny(input());
+        cfg_b.train.seed = 7;
+        let b = Trainer::new(cfg_b, &device).model.valid();
+        let good = sample(5.0);
+        a.step(&[&good]).unwrap();
+        let a = a.model.valid();
+        let (fa, fb) = (firsts(&a), firsts(&b));
+        assert!(fa.len() > 20 && fa != fb);
+        let mean = checkpoint::average_models(&[a.clone(), b.clone()]).unwrap();
+        for ((m, x), y) in firsts(&mean).iter().zip(&fa).zip(&fb) {
+            assert!((m - (x + y) / 2.0).abs() <= 1e-6 * (1.0 + x.abs() + y.abs()), "{m} {x} {y}");
+        }
+        assert_eq!(firsts(&checkpoint::average_models(&[a.clone()]).unwrap()), fa, "the mean of one is itself");
+        let other = Trainer::new(SpagnnConfig::cpu(input()), &device).model.valid();
+        assert!(checkpoint::average_models(&[a, other]).is_err(), "other shapes are refused");
+        assert!(checkpoint::average_models(&[]).is_err());
+    }
+
+    #[test]
     fn bad_checkpoints_are_refused_in_words() {
         let device = Device::flex();
         let mut t = Trainer::new(SpagnnConfig::tiny(input()), &device);
