@@ -208,7 +208,6 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     Ok(())
 }
 
-/// The by-points buckets as a Markdown table.
 /// `harness average`: the mean weights of checkpoints along one run.
 #[derive(Args)]
 pub struct AverageArgs {
@@ -225,7 +224,7 @@ pub struct AverageArgs {
 /// `harness average`: Polyak averaging of checkpoints; the result loads as any checkpoint (`--resume`
 /// continues from it with a fresh Adam state).
 pub fn average(a: &AverageArgs) -> Result<()> {
-    let command = std::iter::once("harness".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let command = command_line();
     let grids: Vec<Option<Vec<u8>>> = a.checkpoints.iter().map(|d| std::fs::read(d.join("grid.json")).ok()).collect();
     if grids.iter().any(|g| g != &grids[0]) {
         bail!("the checkpoints' grid.json files differ: they were not trained on one grid");
@@ -240,6 +239,12 @@ pub fn average(a: &AverageArgs) -> Result<()> {
     Ok(())
 }
 
+/// This process's command line as `state.json` records it (`harness ...`).
+fn command_line() -> String {
+    std::iter::once("harness".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ")
+}
+
+/// The by-points buckets as a Markdown table.
 fn points_table(buckets: &[metrics::PointsBucket]) -> String {
     let cell = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into());
     let mut t = String::from("| LiDAR points on the actor | ground truth | AP 0.5 | AP 0.7 | highest recall (IoU 0.5) |\n|---|---|---|---|---|\n");
@@ -530,7 +535,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     let manifest_sha = file_sha256(&a.data.join("manifest.json"))?;
     let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
     eprintln!("training on the {compute} backend");
-    let command = std::iter::once("harness".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let command = command_line();
     let has_checkpoint = a.out.join(spagnn::checkpoint::STATE_FILE).is_file();
     let mut trainer = if a.resume && has_checkpoint {
         let t = Trainer::resume(&a.out, &device)?;

@@ -152,10 +152,9 @@ pub fn decode(anchors: &Anchors, logits: &[f32], boxes: &[f32], top_k: usize, nm
         })
         .filter(|d| [d.bbox.x, d.bbox.y, d.bbox.heading, d.bbox.length, d.bbox.width].iter().all(|v| v.is_finite()))
         .collect();
-    let kept = nms(candidates.clone(), nms_iou);
     let kept = match vote_iou {
-        Some(t) => vote(kept, &candidates, t),
-        None => kept,
+        Some(t) => vote(nms(candidates.clone(), nms_iou), &candidates, t),
+        None => nms(candidates, nms_iou),
     };
     kept.into_iter().filter(|d| d.score >= score_threshold).collect()
 }
