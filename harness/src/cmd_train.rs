@@ -72,8 +72,8 @@ pub struct TrainArgs {
     /// Adam learning rate per sample (lr = this x batch size; default: the preset's).
     #[arg(long)]
     base_lr: Option<f64>,
-    /// Start from this checkpoint's backbone and header (same preset and input; any variant): the
-    /// ablations on one shared detector.
+    /// Start from this checkpoint's backbone and header (same preset and input; any variant), and take its
+    /// `config.json` detect section (NMS, voting): the ablations on one shared detector.
     #[arg(long, value_name = "DIR")]
     init_backbone: Option<PathBuf>,
     /// Train the second stage only: the backbone and header get no gradient (with --init-backbone).

@@ -77,7 +77,8 @@ impl Trainer {
     }
 
     /// A fresh trainer whose backbone and header are the checkpoint's in `dir` (trained for another variant
-    /// of the same preset and input): the paper's ablations on one shared detector.
+    /// of the same preset and input), with that checkpoint's detect settings: the paper's ablations on one shared
+    /// detector.
     pub fn with_backbone_of(cfg: SpagnnConfig, device: &Device, dir: &std::path::Path) -> Result<Self, TrainError> {
         let mut t = Self::new(cfg, device);
         let loaded = checkpoint::load(dir, &t.device, false)?;
@@ -88,6 +89,8 @@ impl Trainer {
                 message: format!("its backbone (preset {}) is not this model's (preset {}): the preset, input, streams and header must match", a.preset, b.preset),
             }));
         }
+        // The detector is the checkpoint's, so its decoding (anchors, top-k, NMS, voting, threshold) comes too.
+        t.config.detect = loaded.config.detect.clone();
         let model = t.model.with_backbone_of(&loaded.model);
         t.model = if t.config.train.freeze_backbone { model.freeze_backbone() } else { model };
         Ok(t)
@@ -224,6 +227,7 @@ mod tests {
         let s = sample(5.0);
         let mut a = Trainer::new(SpagnnConfig::tiny(input()), &device);
         a.step(&[&s]).unwrap();
+        a.config.detect.vote_iou = Some(0.6);
         let dir = tmp("shared");
         a.save(&dir).unwrap();
         let mut cfg = SpagnnConfig::tiny(input());
@@ -241,6 +245,7 @@ mod tests {
         let mut b = Trainer::with_backbone_of(cfg.clone(), &device, &dir).unwrap();
         let before = logits(&b.inference_model());
         assert_eq!(before, logits(&a.inference_model()), "the backbone is the checkpoint's");
+        assert_eq!(b.config.detect, a.config.detect, "and so is its decoding");
         let states_before = states(&b.inference_model());
         for _ in 0..3 {
             b.step(&[&s]).unwrap();
