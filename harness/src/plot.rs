@@ -125,12 +125,6 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
                     pm.fill_rect(r, &paint, Transform::identity(), None);
                 }
             }
-            if let Some(p) = pts.first() {
-                // Left of the marker where the label would leave the plot.
-                let w = text_width(&s.label, 1.5);
-                let x = if p.0 + 8.0 + w > LEFT + pw { p.0 - 8.0 - w } else { p.0 + 8.0 };
-                draw_text(&mut pm, x, p.1 - 5.0, &s.label, 1.5, c);
-            }
             continue;
         }
         for w in pts.windows(2) {
@@ -149,7 +143,69 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
         line(&mut pm, (LEFT + pw - 150.0, ly + 4.0), (LEFT + pw - 130.0, ly + 4.0), c, 3.0);
         draw_text(&mut pm, LEFT + pw - 124.0, ly, &s.label, 1.5, black);
     }
+    if chart.scatter {
+        // Labels last, placed around every marker so that none covers another label or a marker.
+        let first: Vec<Option<(f32, f32)>> =
+            chart.series.iter().map(|s| s.points.iter().find(|(x, y)| x.is_finite() && y.is_finite()).map(|&(x, y)| (px(x), py(y)))).collect();
+        let markers: Vec<(f32, f32)> = chart
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|&(x, y)| (px(x), py(y)))
+            .collect();
+        let wanted: Vec<(f32, f32, f32)> = first.iter().zip(&chart.series).filter_map(|(p, s)| p.map(|p| (p.0, p.1, text_width(&s.label, 1.5)))).collect();
+        let placed = place_labels(&wanted, &markers, (LEFT, TOP, LEFT + pw, TOP + ph));
+        let mut k = 0;
+        for (p, s) in first.iter().zip(&chart.series) {
+            let Some(p) = p else { continue };
+            let (lx, ly) = placed[k];
+            k += 1;
+            let c = rgb(s.rgb);
+            let w = text_width(&s.label, 1.5);
+            // A leader from the marker to a label that had to move away from it.
+            let (cx, cy) = (lx.max(p.0.min(lx + w)), ly.max(p.1.min(ly + LABEL_H)));
+            if (cx - p.0).abs() > 10.0 || (cy - p.1).abs() > 10.0 {
+                line(&mut pm, *p, (cx, cy), c, 1.0);
+            }
+            draw_text(&mut pm, lx, ly, &s.label, 1.5, c);
+        }
+    }
     pm.encode_png().map_err(|e| e.to_string())
+}
+
+/// Height of a label's box at scale 1.5 (the font's glyphs are 7 px tall).
+const LABEL_H: f32 = 11.0;
+
+/// Top-left corners for scatter labels, one per `(marker x, marker y, label width)` in pixels, in order.
+///
+/// Each label takes the first place, nearest first, where its box stays inside `bounds` (x0, y0, x1, y1) and
+/// overlaps no marker in `markers` (8 px squares) and no label placed before it: right of its marker, left,
+/// then rows above and below at growing distance (drawn with a leader). Where nothing is free, which needs
+/// hundreds of labels, it falls back to the right of the marker.
+fn place_labels(wanted: &[(f32, f32, f32)], markers: &[(f32, f32)], bounds: (f32, f32, f32, f32)) -> Vec<(f32, f32)> {
+    let overlaps = |a: (f32, f32, f32, f32), b: (f32, f32, f32, f32)| a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3;
+    let mut taken: Vec<(f32, f32, f32, f32)> = markers.iter().map(|m| (m.0 - 5.0, m.1 - 5.0, m.0 + 5.0, m.1 + 5.0)).collect();
+    let mut out = Vec::with_capacity(wanted.len());
+    for &(mx, my, w) in wanted {
+        let mut candidates = vec![(mx + 8.0, my - 5.0), (mx - 8.0 - w, my - 5.0)];
+        for row in 1..=40 {
+            let dy = row as f32 * (LABEL_H + 2.0);
+            for y in [my - 5.0 - dy, my - 5.0 + dy] {
+                for x in [mx + 8.0, mx - w / 2.0, mx - 8.0 - w, mx + 8.0 + w / 2.0, mx - 8.0 - 1.5 * w] {
+                    candidates.push((x, y));
+                }
+            }
+        }
+        let fits = |&(x, y): &(f32, f32)| {
+            let r = (x - 1.0, y - 1.0, x + w + 1.0, y + LABEL_H + 1.0);
+            r.0 >= bounds.0 && r.2 <= bounds.2 && r.1 >= bounds.1 && r.3 <= bounds.3 && !taken.iter().any(|t| overlaps(r, *t))
+        };
+        let (x, y) = candidates.iter().copied().find(|c| fits(c)).unwrap_or((mx + 8.0, my - 5.0));
+        taken.push((x, y, x + w, y + LABEL_H));
+        out.push((x, y));
+    }
+    out
 }
 
 #[cfg(test)]
@@ -188,6 +244,29 @@ mod tests {
         assert!(render_chart(&chart).is_ok());
         chart.series.push(Series { label: "nan".into(), points: vec![(f64::NAN, 1.0), (1.0, f64::INFINITY)], rgb: [0, 0, 0] });
         assert!(render_chart(&chart).is_ok());
+    }
+
+    #[test]
+    fn crowded_scatter_labels_overlap_nothing() {
+        // Eight systems on one row (the benchmark's many rows at 0 collisions), two on the same spot.
+        let xs = [400.0, 405.0, 410.0, 418.0, 425.0, 430.0, 430.0, 600.0];
+        let wanted: Vec<(f32, f32, f32)> = xs.iter().map(|&x| (x, 420.0, 60.0)).collect();
+        let markers: Vec<(f32, f32)> = wanted.iter().map(|w| (w.0, w.1)).collect();
+        let bounds = (70.0, 58.0, 700.0, 430.0);
+        let placed = place_labels(&wanted, &markers, bounds);
+        let boxes: Vec<(f32, f32, f32, f32)> = placed.iter().zip(&wanted).map(|(p, w)| (p.0, p.1, p.0 + w.2, p.1 + LABEL_H)).collect();
+        let overlaps = |a: (f32, f32, f32, f32), b: (f32, f32, f32, f32)| a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3;
+        for (i, a) in boxes.iter().enumerate() {
+            assert!(a.0 >= bounds.0 && a.2 <= bounds.2 && a.1 >= bounds.1 && a.3 <= bounds.3, "label {i} leaves the plot: {a:?}");
+            for (j, b) in boxes.iter().enumerate().skip(i + 1) {
+                assert!(!overlaps(*a, *b), "labels {i} and {j} overlap: {a:?} {b:?}");
+            }
+            for m in &markers {
+                assert!(!overlaps(*a, (m.0 - 4.0, m.1 - 4.0, m.0 + 4.0, m.1 + 4.0)), "label {i} covers the marker at {m:?}");
+            }
+        }
+        // A lone system keeps the place right of its marker.
+        assert_eq!(placed[7], (608.0, 415.0));
     }
 
     #[test]
