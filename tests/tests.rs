@@ -5,6 +5,7 @@ mod util;
 
 mod bad_input;
 mod bad_inputs;
+mod compare;
 mod determinism;
 mod ego_yield;
 mod eval;

@@ -4,6 +4,7 @@ mod bench_lidar;
 mod bench_model;
 mod bench_table;
 mod cmd_bench;
+mod cmd_compare;
 mod cmd_eval;
 mod cmd_generate;
 mod cmd_record;
@@ -64,6 +65,8 @@ enum Command {
     Average(cmd_train::AverageArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
+    /// Differences between runs over the same frames (L2, collisions) with paired block-bootstrap intervals.
+    Compare(cmd_compare::CompareArgs),
     /// Benchmarks, each beside its peer, printing both and the ratio.
     Bench(cmd_bench::BenchArgs),
     /// Create (if needed) the project's Python environment and print where it is.
@@ -85,6 +88,7 @@ fn main() -> ExitCode {
         Command::Sweep(a) => cmd_sweep::sweep(&a),
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),
+        Command::Compare(a) => cmd_compare::compare_runs(&a),
         Command::Generate(a) => cmd_generate::generate(&a),
         Command::GenerateSequence(a) => cmd_generate::generate_sequence(&a),
         Command::Bench(a) => cmd_bench::bench(&a),

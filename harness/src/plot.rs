@@ -73,6 +73,32 @@ fn tick_step(span: f64) -> f64 {
     [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag)
 }
 
+/// A straight stroke from `a` to `b`, `w` px wide, round caps.
+fn line(pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), c: Color, w: f32) {
+    let mut pb = PathBuilder::new();
+    pb.move_to(a.0, a.1);
+    pb.line_to(b.0, b.1);
+    if let Some(path) = pb.finish() {
+        let mut paint = Paint::default();
+        paint.set_color(c);
+        paint.anti_alias = true;
+        pm.stroke_path(&path, &paint, &Stroke { width: w, line_cap: LineCap::Round, ..Stroke::default() }, Transform::identity(), None);
+    }
+}
+
+/// The tick values and labels of `[lo, hi]` at a round step.
+fn ticks(lo: f64, hi: f64) -> Vec<(f64, String)> {
+    let step = tick_step(hi - lo);
+    let mut out = Vec::new();
+    let mut v = (lo / step).ceil() * step;
+    while v <= hi + step * 1e-9 {
+        let label = if step >= 1.0 { format!("{v:.0}") } else { format!("{v:.*}", (-step.log10().floor()) as usize) };
+        out.push((v, label));
+        v += step;
+    }
+    out
+}
+
 /// Draws the chart; returns PNG bytes.
 pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
     let mut pm = Pixmap::new(W, H).ok_or("cannot allocate the chart")?;
@@ -83,22 +109,8 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
     let py = |y: f64| TOP + ph - ((y - y0) / (y1 - y0)) as f32 * ph;
     let black = Color::from_rgba8(40, 40, 40, 255);
     let grid = Color::from_rgba8(225, 225, 225, 255);
-    let line = |pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), c: Color, w: f32| {
-        let mut pb = PathBuilder::new();
-        pb.move_to(a.0, a.1);
-        pb.line_to(b.0, b.1);
-        if let Some(path) = pb.finish() {
-            let mut paint = Paint::default();
-            paint.set_color(c);
-            paint.anti_alias = true;
-            pm.stroke_path(&path, &paint, &Stroke { width: w, line_cap: LineCap::Round, ..Stroke::default() }, Transform::identity(), None);
-        }
-    };
     for (lo, hi, vertical) in [(x0, x1, true), (y0, y1, false)] {
-        let step = tick_step(hi - lo);
-        let mut v = (lo / step).ceil() * step;
-        while v <= hi + step * 1e-9 {
-            let label = if step >= 1.0 { format!("{v:.0}") } else { format!("{v:.*}", (-step.log10().floor()) as usize) };
+        for (v, label) in ticks(lo, hi) {
             if vertical {
                 line(&mut pm, (px(v), TOP), (px(v), TOP + ph), grid, 1.0);
                 draw_text(&mut pm, px(v) - text_width(&label, 1.5) / 2.0, TOP + ph + 8.0, &label, 1.5, black);
@@ -106,7 +118,6 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
                 line(&mut pm, (LEFT, py(v)), (LEFT + pw, py(v)), grid, 1.0);
                 draw_text(&mut pm, LEFT - 8.0 - text_width(&label, 1.5), py(v) - 5.0, &label, 1.5, black);
             }
-            v += step;
         }
     }
     line(&mut pm, (LEFT, TOP + ph), (LEFT + pw, TOP + ph), black, 1.5);
@@ -169,6 +180,85 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
                 line(&mut pm, *p, (cx, cy), c, 1.0);
             }
             draw_text(&mut pm, lx, ly, &s.label, 1.5, c);
+        }
+    }
+    pm.encode_png().map_err(|e| e.to_string())
+}
+
+/// One row of an interval chart: an estimate and its interval, in data units.
+#[derive(Debug, Clone)]
+pub struct IntervalRow {
+    /// Row label, written left of the panels.
+    pub label: String,
+    /// The point estimate (a dot).
+    pub estimate: f64,
+    /// The interval's ends (a bar).
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+/// Rows of intervals in side-by-side panels (one panel per statistic, the same rows in each), with the zero line
+/// drawn: a bar wholly below zero is blue, wholly above red, across zero grey. For differences "A - B" of
+/// statistics where lower is better, blue says A is better. Returns PNG bytes.
+pub fn render_intervals(title: &str, panels: &[(String, Vec<IntervalRow>)]) -> Result<Vec<u8>, String> {
+    const PANEL_W: f32 = 250.0;
+    const GAP: f32 = 24.0;
+    const ROW_H: f32 = 26.0;
+    let rows = panels.iter().map(|p| p.1.len()).max().unwrap_or(0);
+    if panels.is_empty() || rows == 0 {
+        return Err("an interval chart needs at least one panel and one row".into());
+    }
+    let labels: Vec<&str> = panels[0].1.iter().map(|r| r.label.as_str()).collect();
+    let label_w = labels.iter().map(|l| text_width(l, 1.5)).fold(0.0, f32::max) + 20.0;
+    let top = 64.0;
+    let w = (label_w + panels.len() as f32 * (PANEL_W + GAP) + 10.0).ceil() as u32;
+    let h = (top + rows as f32 * ROW_H + 44.0).ceil() as u32;
+    let mut pm = Pixmap::new(w.max(text_width(title, 2.0) as u32 + 20), h).ok_or("cannot allocate the chart")?;
+    pm.fill(Color::WHITE);
+    let black = Color::from_rgba8(40, 40, 40, 255);
+    let grid = Color::from_rgba8(225, 225, 225, 255);
+    draw_text(&mut pm, 10.0, 8.0, title, 2.0, black);
+    let row_y = |i: usize| top + (i as f32 + 0.5) * ROW_H;
+    for (i, l) in labels.iter().enumerate() {
+        draw_text(&mut pm, 10.0, row_y(i) - 5.0, l, 1.5, black);
+    }
+    let bottom = top + rows as f32 * ROW_H;
+    for (k, (name, rs)) in panels.iter().enumerate() {
+        let x_left = label_w + k as f32 * (PANEL_W + GAP);
+        let finite = rs.iter().flat_map(|r| [r.lo, r.hi, r.estimate]).filter(|v| v.is_finite());
+        let (mut lo, mut hi) = finite.fold((0.0f64, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        if hi - lo <= 0.0 {
+            (lo, hi) = (-1.0, 1.0);
+        }
+        let pad = 0.08 * (hi - lo);
+        (lo, hi) = (lo - pad, hi + pad);
+        let px = |v: f64| x_left + ((v - lo) / (hi - lo)) as f32 * PANEL_W;
+        for (v, label) in ticks(lo, hi) {
+            line(&mut pm, (px(v), top), (px(v), bottom), grid, 1.0);
+            draw_text(&mut pm, px(v) - text_width(&label, 1.2) / 2.0, bottom + 8.0, &label, 1.2, black);
+        }
+        line(&mut pm, (px(0.0), top - 4.0), (px(0.0), bottom), black, 1.5);
+        line(&mut pm, (x_left, bottom), (x_left + PANEL_W, bottom), black, 1.5);
+        draw_text(&mut pm, x_left + PANEL_W / 2.0 - text_width(name, 1.5) / 2.0, top - 24.0, name, 1.5, black);
+        for (i, r) in rs.iter().enumerate() {
+            if !(r.lo.is_finite() && r.hi.is_finite() && r.estimate.is_finite()) {
+                continue;
+            }
+            let c = if r.hi < 0.0 {
+                rgb(PALETTE[0])
+            } else if r.lo > 0.0 {
+                rgb(PALETTE[1])
+            } else {
+                Color::from_rgba8(140, 140, 140, 255)
+            };
+            let y = row_y(i);
+            line(&mut pm, (px(r.lo), y), (px(r.hi), y), c, 3.0);
+            let mut paint = Paint::default();
+            paint.set_color(c);
+            if let Some(rect) = Rect::from_xywh(px(r.estimate) - 4.0, y - 4.0, 8.0, 8.0) {
+                pm.fill_rect(rect, &paint, Transform::identity(), None);
+            }
         }
     }
     pm.encode_png().map_err(|e| e.to_string())
@@ -279,5 +369,20 @@ mod tests {
         assert!(at(0.2).red() > 200 && at(0.2).green() < 80, "{:?}", at(0.2));
         assert!(at(0.8).red() > 200 && at(0.8).green() < 80, "{:?}", at(0.8));
         assert!(at(0.5).green() > 200, "{:?}", at(0.5));
+    }
+
+    #[test]
+    fn intervals_are_coloured_by_their_side_of_zero() {
+        let row = |label: &str, lo: f64, hi: f64| IntervalRow { label: label.into(), estimate: (lo + hi) / 2.0, lo, hi };
+        let panels = vec![("d".to_string(), vec![row("below", -3.0, -1.0), row("across", -1.0, 1.0), row("above", 1.0, 3.0)])];
+        let png = render_intervals("t", &panels).unwrap();
+        let pm = Pixmap::decode_png(&png).unwrap();
+        // Count the bar colours (blue, grey, red), each in its own row.
+        let at = |y: u32| (0..pm.width()).filter_map(|x| pm.pixel(x, y)).map(|p| (p.red(), p.green(), p.blue())).collect::<Vec<_>>();
+        let rows: Vec<u32> = (0..3).map(|i| (64.0 + (i as f32 + 0.5) * 26.0) as u32).collect();
+        assert!(at(rows[0]).contains(&(31, 119, 180)) && !at(rows[0]).contains(&(214, 39, 40)));
+        assert!(at(rows[1]).contains(&(140, 140, 140)));
+        assert!(at(rows[2]).contains(&(214, 39, 40)) && !at(rows[2]).contains(&(31, 119, 180)));
+        assert!(render_intervals("t", &[]).is_err());
     }
 }

@@ -233,17 +233,44 @@ pub struct CollisionRates {
     pub permille_3s: f64,
 }
 
+/// Per frame: its trajectories (detections with score >= `score_threshold`) and how many of them collide within
+/// 1 s and within 3 s ([`COLLISION_HORIZONS_S`]): the counts [`collision_rates`] pools (and a bootstrap
+/// resamples).
+pub fn collision_counts(frames: &[FrameRecord], score_threshold: f64) -> Vec<FrameCollisions> {
+    let [h1, h3] = COLLISION_HORIZONS_S.map(time_key);
+    frames
+        .iter()
+        .map(|frame| {
+            let kept = kept_detections(&frame.detections, score_threshold);
+            let first = first_collision_keys(&frame.detections, &kept, h3);
+            FrameCollisions {
+                trajectories: kept.len(),
+                colliding_1s: first.iter().filter(|k| k.is_some_and(|k| k <= h1)).count(),
+                colliding_3s: first.iter().filter(|k| k.is_some()).count(),
+            }
+        })
+        .collect()
+}
+
+/// One frame's share of [`CollisionRates`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameCollisions {
+    /// Trajectories of the frame.
+    pub trajectories: usize,
+    /// Of them, colliding within [0, 1 s].
+    pub colliding_1s: usize,
+    /// Of them, colliding within [0, 3 s].
+    pub colliding_3s: usize,
+}
+
 /// The space-time collision rates within 1 s and 3 s of the trajectories of detections with score >=
 /// `score_threshold`.
 pub fn collision_rates(frames: &[FrameRecord], score_threshold: f64) -> CollisionRates {
-    let [h1, h3] = COLLISION_HORIZONS_S.map(time_key);
     let mut rates = CollisionRates::default();
-    for frame in frames {
-        let kept = kept_detections(&frame.detections, score_threshold);
-        let first = first_collision_keys(&frame.detections, &kept, h3);
-        rates.num_trajectories += kept.len();
-        rates.colliding_1s += first.iter().filter(|k| k.is_some_and(|k| k <= h1)).count();
-        rates.colliding_3s += first.iter().filter(|k| k.is_some()).count();
+    for c in collision_counts(frames, score_threshold) {
+        rates.num_trajectories += c.trajectories;
+        rates.colliding_1s += c.colliding_1s;
+        rates.colliding_3s += c.colliding_3s;
     }
     let permille =
         |n: usize| if rates.num_trajectories == 0 { 0.0 } else { 1000.0 * n as f64 / rates.num_trajectories as f64 };

@@ -132,4 +132,10 @@ pub enum MetricsError {
         /// What the field must be.
         expected: &'static str,
     },
+    /// Two runs compared item by item do not cover the same frames (the same frame numbers in the same order).
+    #[error("the runs cover different frames: {detail}")]
+    DifferentFrames {
+        /// The first difference found.
+        detail: String,
+    },
 }

@@ -96,13 +96,26 @@ fn find_actor<'a>(frame: &'a FrameRecord, id: &str) -> Option<&'a ActorRecord> {
     frame.actors.iter().find(|a| a.id == id)
 }
 
-/// Forecast metrics over the true positives of `matching` (at the operating point's IoU, computed from the same
-/// `frames`) with score >= `score_threshold`.
-pub fn forecast_metrics(frames: &[FrameRecord], matching: &Matching, score_threshold: f64) -> ForecastMetrics {
-    let mut l2 = [Mean::default(); 3];
-    let mut heading = [Mean::default(); 3];
-    let (mut nll_c, mut nll_h, mut ent_c, mut ent_h) =
-        (Mean::default(), Mean::default(), Mean::default(), Mean::default());
+/// One true positive at the operating point with its errors at each of [`HORIZONS_S`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForecastPair {
+    /// Index of the frame in the run.
+    pub frame: usize,
+    /// Index of the matched actor in that frame's `actors`.
+    pub actor: usize,
+    /// Centre error at each horizon, cm; `None` where the pair has no truth or no forecast entry at it.
+    pub l2_cm: [Option<f64>; 3],
+    /// Absolute heading error at each horizon, degrees; `None` exactly where `l2_cm` is.
+    pub heading_deg: [Option<f64>; 3],
+    /// At 3 s: Gaussian NLL, Von Mises NLL, Gaussian entropy, Von Mises entropy; `None` where `l2_cm[2]` is.
+    pub laws_3s: Option<[f64; 4]>,
+}
+
+/// The true positives of `matching` (at the operating point's IoU, computed from the same `frames`) with score >=
+/// `score_threshold`, in frame, then detection order, each with its errors: the items [`forecast_metrics`]
+/// averages (and a bootstrap resamples).
+pub fn forecast_pairs(frames: &[FrameRecord], matching: &Matching, score_threshold: f64) -> Vec<ForecastPair> {
+    let mut pairs = Vec::new();
     for (f, frame) in frames.iter().enumerate() {
         let Some(outcomes) = matching.outcomes.get(f) else { continue };
         for (det, outcome) in frame.detections.iter().zip(outcomes) {
@@ -112,22 +125,48 @@ pub fn forecast_metrics(frames: &[FrameRecord], matching: &Matching, score_thres
                 continue;
             }
             let b = &det.bbox;
-            l2[0].add(100.0 * (b.x - now.bbox.x).hypot(b.y - now.bbox.y));
-            heading[0].add(wrap_angle(b.heading - now.bbox.heading).abs().to_degrees());
+            let mut pair = ForecastPair { frame: f, actor, l2_cm: [None; 3], heading_deg: [None; 3], laws_3s: None };
+            pair.l2_cm[0] = Some(100.0 * (b.x - now.bbox.x).hypot(b.y - now.bbox.y));
+            pair.heading_deg[0] = Some(wrap_angle(b.heading - now.bbox.heading).abs().to_degrees());
             for (k, &h) in HORIZONS_S.iter().enumerate().skip(1) {
                 let Some(step) = step_at(&det.forecast, h) else { continue };
                 let Some(truth) = frame_at(frames, frame.t + h).and_then(|later| find_actor(later, &now.id)) else {
                     continue;
                 };
                 let t = &truth.bbox;
-                l2[k].add(100.0 * (step.mu_x - t.x).hypot(step.mu_y - t.y));
-                heading[k].add(wrap_angle(step.eta - t.heading).abs().to_degrees());
+                pair.l2_cm[k] = Some(100.0 * (step.mu_x - t.x).hypot(step.mu_y - t.y));
+                pair.heading_deg[k] = Some(wrap_angle(step.eta - t.heading).abs().to_degrees());
                 if h == LAW_HORIZON_S {
-                    nll_c.add(gaussian_nll(step.mu_x, step.mu_y, step.sigma_x, step.sigma_y, step.rho, t.x, t.y));
-                    nll_h.add(von_mises_nll(step.eta, step.kappa, t.heading));
-                    ent_c.add(gaussian_entropy(step.sigma_x, step.sigma_y, step.rho));
-                    ent_h.add(von_mises_entropy(step.kappa));
+                    pair.laws_3s = Some([
+                        gaussian_nll(step.mu_x, step.mu_y, step.sigma_x, step.sigma_y, step.rho, t.x, t.y),
+                        von_mises_nll(step.eta, step.kappa, t.heading),
+                        gaussian_entropy(step.sigma_x, step.sigma_y, step.rho),
+                        von_mises_entropy(step.kappa),
+                    ]);
                 }
+            }
+            pairs.push(pair);
+        }
+    }
+    pairs
+}
+
+/// Forecast metrics over the true positives of `matching` (at the operating point's IoU, computed from the same
+/// `frames`) with score >= `score_threshold`: the means of [`forecast_pairs`].
+pub fn forecast_metrics(frames: &[FrameRecord], matching: &Matching, score_threshold: f64) -> ForecastMetrics {
+    let mut l2 = [Mean::default(); 3];
+    let mut heading = [Mean::default(); 3];
+    let mut laws = [Mean::default(); 4];
+    for pair in forecast_pairs(frames, matching, score_threshold) {
+        for k in 0..3 {
+            if let (Some(e), Some(h)) = (pair.l2_cm[k], pair.heading_deg[k]) {
+                l2[k].add(e);
+                heading[k].add(h);
+            }
+        }
+        if let Some(v) = pair.laws_3s {
+            for (m, x) in laws.iter_mut().zip(v) {
+                m.add(x);
             }
         }
     }
@@ -139,10 +178,10 @@ pub fn forecast_metrics(frames: &[FrameRecord], matching: &Matching, score_thres
     };
     ForecastMetrics {
         horizons: [horizon(0), horizon(1), horizon(2)],
-        nll_centroid_3s: nll_c.value(),
-        nll_heading_3s: nll_h.value(),
-        entropy_centroid_3s: ent_c.value(),
-        entropy_heading_3s: ent_h.value(),
+        nll_centroid_3s: laws[0].value(),
+        nll_heading_3s: laws[1].value(),
+        entropy_centroid_3s: laws[2].value(),
+        entropy_heading_3s: laws[3].value(),
         num_matched: l2[0].n,
     }
 }

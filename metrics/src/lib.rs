@@ -11,6 +11,7 @@ mod bessel;
 mod box_errors;
 mod by_points;
 mod collision;
+mod compare;
 mod distributions;
 mod ego;
 mod ego_from_frames;
@@ -28,13 +29,18 @@ pub use bessel::{i1_over_i0, log_i0, log_i0e};
 pub use box_errors::{AtIou07, BoxErrors, OBLIQUE_DEG, Spread, box_errors, is_oblique};
 pub use by_points::{POINTS_BUCKETS, PointsBucket, SubsetDetection, detection_by_points, detection_where};
 pub use collision::{
-    COLLISION_HORIZONS_S, CollisionRates, TrajectoryCollision, collision_rates, first_collision_times,
+    COLLISION_HORIZONS_S, CollisionRates, FrameCollisions, TrajectoryCollision, collision_counts, collision_rates,
+    first_collision_times,
 };
+pub use compare::{BootstrapConfig, Comparison, RunItems, Statistic, blocks, compare, run_items};
 pub use distributions::{gaussian_entropy, gaussian_nll, von_mises_entropy, von_mises_nll};
 pub use ego::{EgoOutcome, EgoSample, MovingBox, TtcConfig, ego_outcome, time_to_collision};
 pub use ego_from_frames::ego_samples_from_frames;
 pub use error::{Item, Location, MetricsError};
-pub use forecast::{ForecastMetrics, HORIZONS_S, HorizonErrors, TIME_TOLERANCE_S, forecast_metrics, frame_at, step_at};
+pub use forecast::{
+    ForecastMetrics, ForecastPair, HORIZONS_S, HorizonErrors, TIME_TOLERANCE_S, forecast_metrics, forecast_pairs, frame_at,
+    step_at,
+};
 pub use scene::{intersection_area, rotated_iou};
 pub use matching::{MatchOutcome, Matching, match_frame, match_frames, score_order};
 pub use overlap::{OVERLAP_TOLERANCE_M, bounding_radius, boxes_overlap, separation};

@@ -1,0 +1,276 @@
+//! `harness compare`: is one forecaster better than another on the same frames, beyond what the choice of
+//! frames explains? Reads two or more runs over the same frames (`harness validate` folders of one set, or
+//! `harness scenario --ego sumo` runs of one scenario and seed, whose frames do not depend on the predictor),
+//! and gives every difference of L2 at 1 s and 3 s and of the collision rates with its paired block-bootstrap
+//! interval (`metrics::compare`): printed, and with `--out` written as `compare.json`, `compare.md` and the
+//! picture `compare.png`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use metrics::{BootstrapConfig, Comparison, RunItems, Statistic, blocks, compare, run_items};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::plot::{IntervalRow, render_intervals};
+use crate::results::{read_frames, to_json};
+
+/// Arguments of `harness compare`.
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// A run: a folder holding `frames.jsonl` (or the file itself), as DIR or LABEL=DIR; at least two, all over
+    /// the same frames. The label defaults to the folder's name.
+    #[arg(long = "run", required = true)]
+    runs: Vec<String>,
+    /// The label of the run the others are compared against (A in A - B); default the first.
+    #[arg(long)]
+    reference: Option<String>,
+    /// Compare every pair of runs, not only the reference against each other run.
+    #[arg(long)]
+    all_pairs: bool,
+    /// Target recall of each run's operating point (IoU 0.5), as `harness eval`.
+    #[arg(long, default_value_t = 0.8)]
+    recall: f64,
+    /// Longest resampling block, frames: runs of consecutive frames are cut into blocks of at most this many
+    /// (60 = one validation window of `harness validate`).
+    #[arg(long, default_value_t = BootstrapConfig::default().block_frames)]
+    block_frames: usize,
+    /// Bootstrap resamples.
+    #[arg(long, default_value_t = BootstrapConfig::default().resamples)]
+    resamples: usize,
+    /// Seed of the resampling (the same seed gives the same intervals).
+    #[arg(long, default_value_t = BootstrapConfig::default().seed)]
+    seed: u64,
+    /// Folder to write compare.json, compare.md and compare.png into (created if missing).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// One run as `compare.json` lists it: its own values over all of its items.
+#[derive(Debug, Serialize)]
+struct RunRow {
+    label: String,
+    frames_jsonl: PathBuf,
+    score_threshold: f64,
+    achieved_recall: f64,
+    num_matched: usize,
+    l2_cm_1s: f64,
+    l2_cm_3s: f64,
+    collision_permille_1s: f64,
+    collision_permille_3s: f64,
+}
+
+/// A - B for every statistic.
+#[derive(Debug, Serialize)]
+struct PairRow {
+    a: String,
+    b: String,
+    statistics: Vec<Comparison>,
+}
+
+/// `compare.json`.
+#[derive(Debug, Serialize)]
+struct CompareReport {
+    recall: f64,
+    bootstrap: BootstrapConfig,
+    frames: usize,
+    blocks: usize,
+    reference: String,
+    runs: Vec<RunRow>,
+    comparisons: Vec<PairRow>,
+}
+
+/// `LABEL=DIR` or `DIR` -> (label, frames.jsonl path).
+fn parse_run(spec: &str) -> Result<(String, PathBuf)> {
+    let (label, path) = match spec.split_once('=') {
+        Some((l, p)) if !l.is_empty() && !l.contains('/') => (Some(l.to_string()), PathBuf::from(p)),
+        _ => (None, PathBuf::from(spec)),
+    };
+    let file = if path.is_dir() { path.join("frames.jsonl") } else { path.clone() };
+    if !file.is_file() {
+        bail!("--run {spec}: no {} (expected a run folder holding frames.jsonl, or the file)", file.display());
+    }
+    let label = match label {
+        Some(l) => l,
+        None => {
+            let dir = if path.is_dir() { path.as_path() } else { path.parent().unwrap_or(Path::new(".")) };
+            let name = dir.canonicalize().ok().and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()));
+            name.unwrap_or_else(|| spec.to_string())
+        }
+    };
+    Ok((label, file))
+}
+
+/// `+12.3` / `-4.5`: signed, one decimal.
+fn signed(v: f64) -> String {
+    format!("{v:+.1}")
+}
+
+/// The markdown of the report.
+fn markdown(r: &CompareReport) -> String {
+    let mut md = String::new();
+    md.push_str(&format!(
+        "Paired block bootstrap over {} frames in {} blocks of at most {} consecutive frames, {} resamples (seed {}); \
+         each run at its own {:.0} % recall operating point (IoU 0.5). L2 is over the actors both runs matched, \
+         collisions over each run's own trajectories. A cell reads A - B [95 % interval] and P(A < B); bold where \
+         the interval excludes 0. Lower is better for all four.\n\n",
+        r.frames,
+        r.blocks,
+        r.bootstrap.block_frames,
+        r.bootstrap.resamples,
+        r.bootstrap.seed,
+        100.0 * r.recall
+    ));
+    md.push_str("| run | matched | score threshold | L2 1 s (cm) | L2 3 s (cm) | coll. 0-1 s (per mille) | coll. 0-3 s (per mille) |\n");
+    md.push_str("|---|---|---|---|---|---|---|\n");
+    for run in &r.runs {
+        md.push_str(&format!(
+            "| {} | {} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} |\n",
+            run.label,
+            run.num_matched,
+            run.score_threshold,
+            run.l2_cm_1s,
+            run.l2_cm_3s,
+            run.collision_permille_1s,
+            run.collision_permille_3s
+        ));
+    }
+    md.push_str("\n| A - B | paired actors (3 s) |");
+    for s in Statistic::ALL {
+        md.push_str(&format!(" {} |", s.label()));
+    }
+    md.push_str("\n|---|---|---|---|---|---|\n");
+    for p in &r.comparisons {
+        let pairs = p.statistics.iter().find(|c| c.statistic == Statistic::L2Cm3s).map_or(0, |c| c.items_a);
+        md.push_str(&format!("| {} - {} | {} |", p.a, p.b, pairs));
+        for c in &p.statistics {
+            let cell = format!("{} [{}, {}] {:.2}", signed(c.diff), signed(c.ci95[0]), signed(c.ci95[1]), c.p_a_lower);
+            if c.separated() {
+                md.push_str(&format!(" **{cell}** |"));
+            } else {
+                md.push_str(&format!(" {cell} |"));
+            }
+        }
+        md.push('\n');
+    }
+    md
+}
+
+/// The picture: one panel per statistic, one row per comparison.
+fn picture(r: &CompareReport) -> Result<Vec<u8>> {
+    let panels: Vec<(String, Vec<IntervalRow>)> = Statistic::ALL
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let rows = r
+                .comparisons
+                .iter()
+                .map(|p| {
+                    let c = &p.statistics[k];
+                    IntervalRow { label: format!("{} - {}", p.a, p.b), estimate: c.diff, lo: c.ci95[0], hi: c.ci95[1] }
+                })
+                .collect();
+            (s.label().to_string(), rows)
+        })
+        .collect();
+    let title = format!("A - B with 95 % paired block-bootstrap intervals ({} frames, {} blocks)", r.frames, r.blocks);
+    render_intervals(&title, &panels).map_err(anyhow::Error::msg)
+}
+
+/// `harness compare`.
+pub fn compare_runs(a: &CompareArgs) -> Result<()> {
+    if !(a.recall > 0.0 && a.recall <= 1.0) {
+        bail!("--recall {}: expected a fraction in (0, 1]", a.recall);
+    }
+    if a.block_frames == 0 || a.resamples == 0 {
+        bail!("--block-frames and --resamples must be at least 1");
+    }
+    let specs: Vec<(String, PathBuf)> = a.runs.iter().map(|s| parse_run(s)).collect::<Result<_>>()?;
+    if specs.len() < 2 {
+        bail!("compare needs at least two --run, got {}", specs.len());
+    }
+    for (i, (l, _)) in specs.iter().enumerate() {
+        if specs[..i].iter().any(|(m, _)| m == l) {
+            bail!("two runs are labelled `{l}`: give them labels with --run LABEL=DIR");
+        }
+    }
+    let reference = match &a.reference {
+        Some(r) => specs.iter().position(|(l, _)| l == r).with_context(|| {
+            format!("--reference {r}: no run has that label (labels: {})", specs.iter().map(|s| s.0.as_str()).collect::<Vec<_>>().join(", "))
+        })?,
+        None => 0,
+    };
+    eprintln!("reading {} runs ...", specs.len());
+    let items: Vec<RunItems> = specs
+        .par_iter()
+        .map(|(label, file)| -> Result<RunItems> {
+            let frames = read_frames(file)?;
+            if frames.is_empty() {
+                bail!("{}: no frames", file.display());
+            }
+            let items = run_items(&frames, a.recall).with_context(|| format!("scoring run `{label}` ({})", file.display()))?;
+            eprintln!("  {label}: {} frames, {} matched", items.num_frames(), items.num_matched());
+            Ok(items)
+        })
+        .collect::<Result<_>>()?;
+    let cfg = BootstrapConfig { block_frames: a.block_frames, resamples: a.resamples, seed: a.seed };
+    let mut pairs: Vec<(usize, usize)> = (0..specs.len()).filter(|&j| j != reference).map(|j| (reference, j)).collect();
+    if a.all_pairs {
+        for i in 0..specs.len() {
+            for j in i + 1..specs.len() {
+                if i != reference {
+                    pairs.push((i, j));
+                }
+            }
+        }
+    }
+    let comparisons = pairs
+        .par_iter()
+        .map(|&(i, j)| -> Result<PairRow> {
+            let statistics = compare(&items[i], &items[j], &cfg)
+                .with_context(|| format!("comparing `{}` with `{}`", specs[i].0, specs[j].0))?;
+            Ok(PairRow { a: specs[i].0.clone(), b: specs[j].0.clone(), statistics })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let runs = specs
+        .iter()
+        .zip(&items)
+        .map(|((label, file), it)| {
+            let v = it.values();
+            RunRow {
+                label: label.clone(),
+                frames_jsonl: file.clone(),
+                score_threshold: it.score_threshold,
+                achieved_recall: it.achieved_recall,
+                num_matched: it.num_matched(),
+                l2_cm_1s: v[0],
+                l2_cm_3s: v[1],
+                collision_permille_1s: v[2],
+                collision_permille_3s: v[3],
+            }
+        })
+        .collect();
+    let frames = items[reference].frame_numbers();
+    let report = CompareReport {
+        recall: a.recall,
+        bootstrap: cfg,
+        frames: frames.len(),
+        blocks: blocks(frames, cfg.block_frames).1,
+        reference: specs[reference].0.clone(),
+        runs,
+        comparisons,
+    };
+    let md = markdown(&report);
+    println!("{md}");
+    if let Some(out) = &a.out {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        let png = picture(&report)?;
+        for (name, bytes) in [("compare.json", to_json(&report)?), ("compare.md", md.into_bytes()), ("compare.png", png)] {
+            let path = out.join(name);
+            traffic::trace::write_atomic(&path, &bytes)?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}

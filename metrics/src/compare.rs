@@ -1,0 +1,431 @@
+//! Is run A's forecast better than run B's beyond what the choice of frames explains? A paired block bootstrap
+//! of the L2 errors and collision rates of two runs over the same frames.
+//!
+//! A metric of a few hundred matched actors moves by tens of centimetres when the frames change; two variants
+//! ranked by their means alone are often ranked by chance. The method:
+//! - The resampling unit is a block of consecutive frames ([`blocks`]): a maximal run of consecutive frame
+//!   numbers (one validation window of `harness validate`, one scenario run), cut into pieces of at most
+//!   `block_frames`. Items of one block share actors and their forecasts overlap in time, so they are not
+//!   independent; blocks nearly are. Resampling items would make the intervals far too narrow.
+//! - L2 at 1 s and 3 s is taken over the pairs (frame, actor id) that both runs matched at their own operating
+//!   points, so a difference is one of forecasts on the same actors, not of which actors were found. When both
+//!   runs share their detections (the Table III variants share one detector), these are all of each run's pairs
+//!   and the means are `metrics.json`'s (to rounding: the sums run block by block).
+//! - The collision rates within 1 s and 3 s are over each run's own trajectories, per block each run's colliding
+//!   count and trajectory count.
+//! - A resample draws as many blocks as there are, uniformly with replacement (ChaCha8 seeded with `seed`; the
+//!   same draws for every statistic), and takes each statistic as the ratio of the drawn sums, the metric's own
+//!   pooled definition. The interval is the 2.5th and 97.5th percentile of A - B over the resamples, and
+//!   `p_a_lower` the share of resamples in which A is below B.
+//!
+//! Sums run in frame, then A's detection order, so the same inputs and seed give the same bits.
+
+use std::collections::HashMap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::collision::{FrameCollisions, collision_counts};
+use crate::error::MetricsError;
+use crate::forecast::forecast_pairs;
+use crate::matching::match_frames;
+use crate::precision_recall::{operating_point, pr_curve};
+use crate::records::FrameRecord;
+use crate::report::OPERATING_IOU;
+use crate::validate::validate;
+
+/// The statistics a comparison reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Statistic {
+    /// Mean centre error at 1 s over the paired actors, cm.
+    #[serde(rename = "l2_cm_1s")]
+    L2Cm1s,
+    /// Mean centre error at 3 s over the paired actors, cm.
+    #[serde(rename = "l2_cm_3s")]
+    L2Cm3s,
+    /// Trajectories colliding within 0-1 s, per mille.
+    #[serde(rename = "collision_permille_1s")]
+    CollisionPermille1s,
+    /// Trajectories colliding within 0-3 s, per mille.
+    #[serde(rename = "collision_permille_3s")]
+    CollisionPermille3s,
+}
+
+impl Statistic {
+    /// Every statistic, in report order.
+    pub const ALL: [Statistic; 4] =
+        [Statistic::L2Cm1s, Statistic::L2Cm3s, Statistic::CollisionPermille1s, Statistic::CollisionPermille3s];
+
+    /// A short human label with the unit.
+    pub fn label(self) -> &'static str {
+        match self {
+            Statistic::L2Cm1s => "L2 1 s (cm)",
+            Statistic::L2Cm3s => "L2 3 s (cm)",
+            Statistic::CollisionPermille1s => "collisions 0-1 s (per mille)",
+            Statistic::CollisionPermille3s => "collisions 0-3 s (per mille)",
+        }
+    }
+}
+
+/// How to resample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BootstrapConfig {
+    /// Longest block, frames (a run of consecutive frames is cut into blocks of at most this many).
+    pub block_frames: usize,
+    /// Resamples drawn.
+    pub resamples: usize,
+    /// Seed of the resampling.
+    pub seed: u64,
+}
+
+impl Default for BootstrapConfig {
+    /// Blocks of 60 frames (6 s at 10 Hz, one validation window), 2000 resamples, seed 20240601.
+    fn default() -> Self {
+        Self { block_frames: 60, resamples: 2000, seed: 20_240_601 }
+    }
+}
+
+/// What one run brings to a comparison, at its own operating point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunItems {
+    /// Frame numbers, in order.
+    frames: Vec<u64>,
+    /// Each frame's actor ids (the ground truth both runs must share).
+    actor_ids: Vec<Vec<String>>,
+    /// The matched pairs in frame, then detection order: frame index, actor index, L2 at 1 s and 3 s (cm).
+    pairs: Vec<(usize, usize, [Option<f64>; 2])>,
+    /// Per frame, its trajectories and collisions.
+    collisions: Vec<FrameCollisions>,
+    /// The operating point's score threshold.
+    pub score_threshold: f64,
+    /// The recall reached there.
+    pub achieved_recall: f64,
+}
+
+impl RunItems {
+    /// The run's own value of each [`Statistic`] (over all of its pairs and trajectories): `metrics.json`'s.
+    pub fn values(&self) -> [f64; 4] {
+        let mean = |h: usize| {
+            let e: Vec<f64> = self.pairs.iter().filter_map(|p| p.2[h]).collect();
+            ratio(e.iter().sum(), e.len() as f64, 1.0)
+        };
+        let trajectories = self.collisions.iter().map(|c| c.trajectories).sum::<usize>() as f64;
+        let rate = |n: usize| ratio(n as f64, trajectories, 1000.0);
+        [
+            mean(0),
+            mean(1),
+            rate(self.collisions.iter().map(|c| c.colliding_1s).sum()),
+            rate(self.collisions.iter().map(|c| c.colliding_3s).sum()),
+        ]
+    }
+
+    /// Frames of the run.
+    pub fn num_frames(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// The frame numbers of the run, in order.
+    pub fn frame_numbers(&self) -> &[u64] {
+        &self.frames
+    }
+
+    /// Matched pairs at the operating point (the 0 s pairs).
+    pub fn num_matched(&self) -> usize {
+        self.pairs.len()
+    }
+}
+
+/// Validates `frames` and takes its items at the operating point of target `recall` (IoU 0.5), as `evaluate`.
+pub fn run_items(frames: &[FrameRecord], recall: f64) -> Result<RunItems, MetricsError> {
+    validate(frames)?;
+    if !(recall > 0.0 && recall <= 1.0) {
+        return Err(MetricsError::InvalidConfig { field: "recall", value: recall, expected: "a fraction in (0, 1]" });
+    }
+    let matching = match_frames(frames, OPERATING_IOU);
+    let op = operating_point(&pr_curve(frames, &matching), recall);
+    let pairs = forecast_pairs(frames, &matching, op.score_threshold)
+        .into_iter()
+        .map(|p| (p.frame, p.actor, [p.l2_cm[1], p.l2_cm[2]]))
+        .collect();
+    Ok(RunItems {
+        frames: frames.iter().map(|f| f.frame).collect(),
+        actor_ids: frames.iter().map(|f| f.actors.iter().map(|a| a.id.clone()).collect()).collect(),
+        pairs,
+        collisions: collision_counts(frames, op.score_threshold),
+        score_threshold: op.score_threshold,
+        achieved_recall: op.achieved_recall,
+    })
+}
+
+/// The block of each frame: a new block starts where the frame number is not the previous one's + 1, or where
+/// the current block holds `block_frames` frames already. Returns the block indices and their count.
+pub fn blocks(frame_numbers: &[u64], block_frames: usize) -> (Vec<usize>, usize) {
+    let mut out = Vec::with_capacity(frame_numbers.len());
+    let (mut block, mut len) = (0usize, 0usize);
+    for (i, &n) in frame_numbers.iter().enumerate() {
+        if i > 0 && (n != frame_numbers[i - 1] + 1 || len == block_frames) {
+            block += 1;
+            len = 0;
+        }
+        out.push(block);
+        len += 1;
+    }
+    let count = if frame_numbers.is_empty() { 0 } else { block + 1 };
+    (out, count)
+}
+
+/// A - B for one statistic.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// What is compared.
+    pub statistic: Statistic,
+    /// Items of A the statistic is over (paired actors for L2, A's trajectories for collisions).
+    pub items_a: usize,
+    /// Items of B (equal to `items_a` for L2).
+    pub items_b: usize,
+    /// A's value over all blocks.
+    pub a: f64,
+    /// B's value over all blocks.
+    pub b: f64,
+    /// `a - b`.
+    pub diff: f64,
+    /// The 95 % percentile interval of A - B over the resamples.
+    pub ci95: [f64; 2],
+    /// Share of resamples with A below B.
+    pub p_a_lower: f64,
+}
+
+impl Comparison {
+    /// Whether the interval excludes 0 (A and B differ at the 95 % level).
+    pub fn separated(&self) -> bool {
+        self.ci95[0] > 0.0 || self.ci95[1] < 0.0
+    }
+}
+
+/// Per block sums of one statistic: A's numerator and denominator, B's.
+type Sums = [f64; 4];
+
+fn ratio(num: f64, den: f64, scale: f64) -> f64 {
+    if den == 0.0 { 0.0 } else { scale * num / den }
+}
+
+fn check_same_frames(a: &RunItems, b: &RunItems) -> Result<(), MetricsError> {
+    let different = |detail: String| Err(MetricsError::DifferentFrames { detail });
+    if a.frames.len() != b.frames.len() {
+        return different(format!("{} frames against {}", a.frames.len(), b.frames.len()));
+    }
+    for (i, (fa, fb)) in a.frames.iter().zip(&b.frames).enumerate() {
+        if fa != fb {
+            return different(format!("frames[{i}] is frame {fa} against {fb}"));
+        }
+        if a.actor_ids[i] != b.actor_ids[i] {
+            return different(format!("frames[{i}] (frame {fa}) has other actors"));
+        }
+    }
+    Ok(())
+}
+
+/// A - B for every [`Statistic`], with its paired block bootstrap interval.
+pub fn compare(a: &RunItems, b: &RunItems, cfg: &BootstrapConfig) -> Result<Vec<Comparison>, MetricsError> {
+    check_same_frames(a, b)?;
+    if cfg.block_frames == 0 || cfg.resamples == 0 {
+        return Err(MetricsError::InvalidConfig {
+            field: if cfg.block_frames == 0 { "block_frames" } else { "resamples" },
+            value: 0.0,
+            expected: "at least 1",
+        });
+    }
+    let (block_of, n_blocks) = blocks(&a.frames, cfg.block_frames);
+    if n_blocks < 2 {
+        return Err(MetricsError::InvalidConfig {
+            field: "block_frames",
+            value: cfg.block_frames as f64,
+            expected: "blocks short enough that the runs hold at least two",
+        });
+    }
+    let mut sums = vec![[[0.0f64; 4]; 4]; n_blocks];
+    let mut items = [[0usize; 2]; 4];
+    let b_pairs: HashMap<(usize, &str), [Option<f64>; 2]> =
+        b.pairs.iter().map(|&(f, actor, e)| ((f, b.actor_ids[f][actor].as_str()), e)).collect();
+    for &(f, actor, ea) in &a.pairs {
+        let Some(eb) = b_pairs.get(&(f, a.actor_ids[f][actor].as_str())) else { continue };
+        for h in 0..2 {
+            if let (Some(x), Some(y)) = (ea[h], eb[h]) {
+                let s: &mut Sums = &mut sums[block_of[f]][h];
+                s[0] += x;
+                s[1] += 1.0;
+                s[2] += y;
+                s[3] += 1.0;
+                items[h][0] += 1;
+                items[h][1] += 1;
+            }
+        }
+    }
+    for (f, (ca, cb)) in a.collisions.iter().zip(&b.collisions).enumerate() {
+        for (k, (na, nb)) in [(ca.colliding_1s, cb.colliding_1s), (ca.colliding_3s, cb.colliding_3s)].into_iter().enumerate() {
+            let s: &mut Sums = &mut sums[block_of[f]][2 + k];
+            s[0] += na as f64;
+            s[1] += ca.trajectories as f64;
+            s[2] += nb as f64;
+            s[3] += cb.trajectories as f64;
+            items[2 + k][0] += ca.trajectories;
+            items[2 + k][1] += cb.trajectories;
+        }
+    }
+    let scale = |k: usize| if k < 2 { 1.0 } else { 1000.0 };
+    let value = |t: &Sums, k: usize| (ratio(t[0], t[1], scale(k)), ratio(t[2], t[3], scale(k)));
+    let mut diffs = vec![Vec::with_capacity(cfg.resamples); 4];
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    for _ in 0..cfg.resamples {
+        let mut total = [[0.0f64; 4]; 4];
+        for _ in 0..n_blocks {
+            let drawn = &sums[rng.random_range(0..n_blocks)];
+            for (t, s) in total.iter_mut().zip(drawn) {
+                for (x, y) in t.iter_mut().zip(s) {
+                    *x += y;
+                }
+            }
+        }
+        for (k, d) in diffs.iter_mut().enumerate() {
+            let (va, vb) = value(&total[k], k);
+            d.push(va - vb);
+        }
+    }
+    let mut out = Vec::with_capacity(4);
+    for (k, d) in diffs.iter_mut().enumerate() {
+        let mut total = [0.0f64; 4];
+        for s in &sums {
+            for (x, y) in total.iter_mut().zip(&s[k]) {
+                *x += y;
+            }
+        }
+        let (va, vb) = value(&total, k);
+        d.sort_by(f64::total_cmp);
+        let n = d.len();
+        let lo = ((0.025 * n as f64).floor() as usize).min(n - 1);
+        let hi = ((0.975 * n as f64).ceil() as usize).clamp(1, n) - 1;
+        out.push(Comparison {
+            statistic: Statistic::ALL[k],
+            items_a: items[k][0],
+            items_b: items[k][1],
+            a: va,
+            b: vb,
+            diff: va - vb,
+            ci95: [d[lo], d[hi]],
+            p_a_lower: d.iter().filter(|&&x| x < 0.0).count() as f64 / n as f64,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::matching::tests::{actor, car, frame};
+    use crate::records::{DetectionRecord, ForecastStep};
+    use crate::{EvalConfig, evaluate};
+
+    fn step(t: f64, x: f64, y: f64) -> ForecastStep {
+        ForecastStep { t, mu_x: x, mu_y: y, sigma_x: 0.5, sigma_y: 0.5, rho: 0.0, eta: 0.0, kappa: 20.0 }
+    }
+
+    /// `windows` windows of 40 frames (frame numbers 1000 apart between windows), actor "v" driving east at
+    /// 10 m/s; every frame has one detection of it, whose forecast at 1 s and 3 s is off in y by
+    /// `err(window, frame in window)` metres.
+    fn run(windows: u64, err: impl Fn(u64, u64) -> f64) -> Vec<FrameRecord> {
+        let mut frames = Vec::new();
+        for w in 0..windows {
+            for i in 0..40 {
+                let n = w * 1000 + i;
+                let t = n as f64 * 0.1;
+                let x = 10.0 * t;
+                let e = err(w, i);
+                let forecast = (1..=30).map(|k| step(k as f64 * 0.1, x + k as f64, if k == 10 || k == 30 { e } else { 0.0 })).collect();
+                let d = DetectionRecord { score: 0.9, bbox: car(x, 0.0), gt_id: None, forecast };
+                frames.push(frame(n, vec![actor("v", car(x, 0.0), 40)], vec![d]));
+            }
+        }
+        frames
+    }
+
+    #[test]
+    fn blocks_cut_at_gaps_and_at_the_length() {
+        assert_eq!(blocks(&[0, 1, 2, 5, 6, 100], 2), (vec![0, 0, 1, 2, 2, 3], 4));
+        assert_eq!(blocks(&[3, 4, 5], 60), (vec![0, 0, 0], 1));
+        assert_eq!(blocks(&[], 60), (vec![], 0));
+    }
+
+    #[test]
+    fn a_run_against_itself_differs_by_nothing() {
+        let frames = run(4, |w, i| 0.1 * (w + i) as f64);
+        let items = run_items(&frames, 0.8).unwrap();
+        for c in compare(&items, &items, &BootstrapConfig::default()).unwrap() {
+            assert_eq!((c.diff, c.ci95, c.p_a_lower), (0.0, [0.0, 0.0], 0.0), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn means_are_the_metrics_and_a_uniformly_better_run_is_separated() {
+        // A is off by 0.2 m everywhere, B by 0.2 + 0.1 * window m: B is worse in all but window 0.
+        let fa = run(6, |_, _| 0.2);
+        let fb = run(6, |w, _| 0.2 + 0.1 * w as f64);
+        let (a, b) = (run_items(&fa, 0.8).unwrap(), run_items(&fb, 0.8).unwrap());
+        let c = compare(&a, &b, &BootstrapConfig::default()).unwrap();
+        let (ma, mb) = (evaluate(&fa, &EvalConfig::default()).unwrap(), evaluate(&fb, &EvalConfig::default()).unwrap());
+        assert_eq!(c[0].statistic, Statistic::L2Cm1s);
+        let close = |x: f64, y: f64| (x - y).abs() < 1e-9;
+        assert!(close(c[0].a, ma.forecast.l2_cm.at_1s) && close(c[0].b, mb.forecast.l2_cm.at_1s), "{:?}", c[0]);
+        assert!(close(c[1].a, ma.forecast.l2_cm.at_3s) && close(c[1].b, mb.forecast.l2_cm.at_3s), "{:?}", c[1]);
+        // 3 s: only the first 10 frames of each 40-frame window have a truth 3 s later; 1 s: the first 30.
+        assert_eq!((c[0].items_a, c[1].items_a), (6 * 30, 6 * 10));
+        // B's mean excess is 0.1 m * mean window (2.5) = 25 cm.
+        assert!((c[1].diff + 25.0).abs() < 1e-9, "{:?}", c[1]);
+        assert!(c[1].separated() && c[1].ci95[1] < 0.0 && c[1].p_a_lower > 0.99, "{:?}", c[1]);
+        // The interval of a mean over 6 blocks spans the resampled means: within [-50, 0] cm.
+        assert!(c[1].ci95[0] >= -50.0 - 1e-9 && c[1].ci95[0] < -25.0, "{:?}", c[1]);
+        let va = a.values();
+        assert!(close(va[1], ma.forecast.l2_cm.at_3s) && va[3] == ma.collision_permille.within_3s, "{va:?}");
+        // One actor per frame: no collisions anywhere, and every frame's detection is a trajectory.
+        assert_eq!((c[3].a, c[3].b, c[3].items_a), (0.0, 0.0, 240));
+    }
+
+    #[test]
+    fn an_error_in_one_window_only_is_not_separated() {
+        // B is worse only in one window of six: the (5/6)^6 = 33 % of resamples without that window have B = A,
+        // so the interval reaches 0 and A is lower in about 67 % of them.
+        let fa = run(6, |_, _| 0.2);
+        let fb = run(6, |w, _| if w == 3 { 2.0 } else { 0.2 });
+        let c = compare(&run_items(&fa, 0.8).unwrap(), &run_items(&fb, 0.8).unwrap(), &BootstrapConfig::default()).unwrap();
+        assert!(c[1].diff < -25.0, "{:?}", c[1]);
+        assert_eq!(c[1].ci95[1], 0.0, "{:?}", c[1]);
+        assert!(!c[1].separated() && c[1].p_a_lower > 0.6 && c[1].p_a_lower < 0.75, "{:?}", c[1]);
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_bits_and_another_seed_other_draws() {
+        let fa = run(5, |w, i| 0.05 * ((w * 7 + i) % 5) as f64);
+        let fb = run(5, |w, i| 0.04 * ((w * 3 + i) % 7) as f64);
+        let (a, b) = (run_items(&fa, 0.8).unwrap(), run_items(&fb, 0.8).unwrap());
+        let cfg = BootstrapConfig { block_frames: 20, ..BootstrapConfig::default() };
+        let first = compare(&a, &b, &cfg).unwrap();
+        assert_eq!(first, compare(&a, &b, &cfg).unwrap());
+        let other = compare(&a, &b, &BootstrapConfig { seed: 7, ..cfg }).unwrap();
+        assert_eq!(first[1].diff, other[1].diff);
+        assert_ne!(first[1].ci95, other[1].ci95);
+    }
+
+    #[test]
+    fn runs_over_other_frames_or_one_block_are_refused() {
+        let a = run_items(&run(3, |_, _| 0.2), 0.8).unwrap();
+        let b = run_items(&run(2, |_, _| 0.2), 0.8).unwrap();
+        let e = compare(&a, &b, &BootstrapConfig::default()).unwrap_err();
+        assert!(e.to_string().contains("120 frames against 80"), "{e}");
+        let one = run_items(&run(1, |_, _| 0.2), 0.8).unwrap();
+        let e = compare(&one, &one, &BootstrapConfig::default()).unwrap_err();
+        assert!(e.to_string().contains("block_frames"), "{e}");
+        let e = compare(&a, &a, &BootstrapConfig { resamples: 0, ..BootstrapConfig::default() }).unwrap_err();
+        assert!(e.to_string().contains("resamples"), "{e}");
+        assert!(run_items(&run(1, |_, _| 0.2), 1.5).is_err());
+    }
+}

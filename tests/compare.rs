@@ -1,0 +1,96 @@
+//! `harness compare`: differences between runs over the same frames with paired block-bootstrap intervals;
+//! the same inputs give the same bytes; runs over other frames, a lone run and a missing folder are refused.
+
+use std::fs;
+use std::path::Path;
+
+use serde_json::json;
+
+use crate::util::{harness, ok, scratch};
+
+/// `windows` windows of 40 frames (frame numbers 1000 apart), two cars driving east in parallel lanes at
+/// 10 m/s, each detected exactly; their forecasts are off across the lane by `err(window)` metres at every
+/// step.
+fn frames_jsonl(windows: u32, err: impl Fn(u32) -> f64) -> String {
+    let mut out = String::new();
+    for w in 0..windows {
+        for i in 0..40u32 {
+            let n = w * 1000 + i;
+            let t = f64::from(n) / 10.0;
+            let e = err(w);
+            let car = |id: &str, y: f64| json!({"id": id, "box": {"x": 10.0 * t, "y": y, "heading": 0.0, "length": 4.5, "width": 1.8}, "visible": true, "points": 40});
+            let det = |score: f64, y: f64| {
+                let forecast: Vec<_> = (1..=30)
+                    .map(|k| {
+                        let h = f64::from(k) / 10.0;
+                        json!({"t": h, "mu_x": 10.0 * (t + h), "mu_y": y + e, "sigma_x": 0.5, "sigma_y": 0.5, "rho": 0.0, "eta": 0.0, "kappa": 50.0})
+                    })
+                    .collect();
+                json!({"score": score, "box": {"x": 10.0 * t, "y": y, "heading": 0.0, "length": 4.5, "width": 1.8}, "gt_id": null, "forecast": forecast})
+            };
+            let line = json!({"frame": n, "t": t, "ego": {"x": -20.0, "y": 0.0, "heading": 0.0},
+                "actors": [car("a", 0.0), car("b", 3.5)], "detections": [det(0.9, 0.0), det(0.8, 3.5)]});
+            out.push_str(&line.to_string());
+            out.push('\n');
+        }
+    }
+    out
+}
+
+fn write_run(dir: &Path, name: &str, text: &str) -> String {
+    let d = dir.join(name);
+    fs::create_dir_all(&d).expect("run folder");
+    fs::write(d.join("frames.jsonl"), text).expect("write frames");
+    d.to_str().expect("utf-8").to_string()
+}
+
+#[test]
+fn compare_separates_a_uniformly_better_run_and_is_reproducible() {
+    let dir = scratch("compare_ok");
+    let good = write_run(&dir, "good", &frames_jsonl(6, |_| 0.1));
+    let bad = write_run(&dir, "bad", &frames_jsonl(6, |w| 0.1 + 0.1 * f64::from(w + 1)));
+    let out = dir.join("out");
+    let args = ["compare", "--run", &good, "--run", &format!("worse={bad}"), "--out", out.to_str().expect("utf-8")];
+    let printed = ok(harness(&args), "compare");
+    let stdout = String::from_utf8_lossy(&printed.stdout);
+    assert!(stdout.contains("| good - worse |"), "{stdout}");
+    let r: serde_json::Value = serde_json::from_slice(&fs::read(out.join("compare.json")).expect("compare.json")).expect("JSON");
+    assert_eq!((r["frames"].as_u64(), r["blocks"].as_u64(), r["reference"].as_str()), (Some(240), Some(6), Some("good")), "{r}");
+    assert_eq!(r["runs"][1]["label"], "worse");
+    let l2_3s = &r["comparisons"][0]["statistics"][1];
+    assert_eq!(l2_3s["statistic"], "l2_cm_3s");
+    // Worse by 10 cm x the mean of 1..=6 = 35 cm, on the 2 x 10 actors a window that have a truth 3 s later.
+    assert!((l2_3s["diff"].as_f64().expect("diff") + 35.0).abs() < 1e-6, "{l2_3s}");
+    assert_eq!(l2_3s["items_a"], 6 * 20);
+    let ci: Vec<f64> = l2_3s["ci95"].as_array().expect("ci").iter().map(|v| v.as_f64().expect("f64")).collect();
+    assert!(ci[0] >= -60.0 - 1e-6 && ci[0] < -35.0 && ci[1] > -35.0 && ci[1] <= -10.0 + 1e-6, "{ci:?}");
+    assert!(fs::read(out.join("compare.png")).expect("png").starts_with(b"\x89PNG"));
+    let md = fs::read_to_string(out.join("compare.md")).expect("md");
+    assert!(md.contains("**-35.0 ["), "{md}");
+    // The same inputs and seed give the same bytes; another seed other intervals on the same differences.
+    let first = fs::read(out.join("compare.json")).expect("compare.json");
+    ok(harness(&args), "compare again");
+    assert_eq!(first, fs::read(out.join("compare.json")).expect("compare.json"));
+    let reseeded = ok(harness(&["compare", "--run", &good, "--run", &bad, "--seed", "3"]), "compare --seed 3");
+    assert_ne!(String::from_utf8_lossy(&reseeded.stdout), stdout);
+}
+
+#[test]
+fn compare_refuses_other_frames_one_run_and_missing_folders() {
+    let dir = scratch("compare_bad");
+    let six = write_run(&dir, "six", &frames_jsonl(6, |_| 0.1));
+    let five = write_run(&dir, "five", &frames_jsonl(5, |_| 0.1));
+    let cases: [(&[&str], &str); 5] = [
+        (&["compare", "--run", &six, "--run", &five], "different frames: 240 frames against 200"),
+        (&["compare", "--run", &six], "at least two --run"),
+        (&["compare", "--run", &six, "--run", "/nonexistent/run"], "--run /nonexistent/run: no /nonexistent/run (expected a run folder"),
+        (&["compare", "--run", &six, "--run", &six], "two runs are labelled `six`"),
+        (&["compare", "--run", &six, "--run", &five, "--reference", "seven"], "--reference seven: no run has that label"),
+    ];
+    for (args, want) in cases {
+        let out = harness(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(want), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
