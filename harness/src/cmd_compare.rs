@@ -219,7 +219,7 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     if a.all_pairs {
         for i in 0..specs.len() {
             for j in i + 1..specs.len() {
-                if i != reference {
+                if i != reference && j != reference {
                     pairs.push((i, j));
                 }
             }
