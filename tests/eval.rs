@@ -52,7 +52,16 @@ fn eval_writes_metrics_and_plots_and_is_reproducible() {
     // Their forecasts move with the truth: L2 at 0 s is the detection offset (20 or 30 cm).
     let l2_0 = m["forecast"]["l2_cm"]["0s"].as_f64().expect("l2");
     assert!((l2_0 - 25.0).abs() < 1e-9, "L2 at 0 s {l2_0} cm, want 25");
-    for png in ["pr_curve.png", "collision_vs_recall.png", "l2_vs_horizon.png"] {
+    // By speed, beside constant velocity of the same boxes: frames 5-29 have a detection 0.5 s before and a truth
+    // 1 s after; both forecasts move with the truth, so both are off by the detection offset alone.
+    let s: serde_json::Value = serde_json::from_slice(&fs::read(dir.join("forecast_by_speed.json")).expect("forecast_by_speed.json")).expect("JSON");
+    assert_eq!((s["all"]["pairs_1s"].as_u64(), s["without_history"].as_u64()), (Some(50), Some(10)), "{s}");
+    for key in ["l2_1s_cm", "cv_l2_1s_cm"] {
+        let v = s["all"][key].as_f64().expect("number");
+        assert!((v - 25.0).abs() < 1e-6, "{key} {v}, want 25");
+    }
+    assert!(s["all"]["speed_bias_mps"].as_f64().expect("bias").abs() < 1e-6, "{s}");
+    for png in ["pr_curve.png", "collision_vs_recall.png", "l2_vs_horizon.png", "l2_by_speed.png"] {
         let bytes = fs::read(dir.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
         assert!(bytes.starts_with(b"\x89PNG"), "{png} is not a PNG");
     }

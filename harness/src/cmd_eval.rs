@@ -1,6 +1,6 @@
 //! `harness eval`: recomputes `metrics.json` from any `frames.jsonl`, so every published number can be
 //! recomputed and forecasts from other tools scored; draws the PR curve, the collision rate against recall
-//! and L2 against the horizon beside it.
+//! and L2 against the horizon beside it, and the forecast error by true speed beside constant velocity.
 
 use std::path::{Path, PathBuf};
 
@@ -23,7 +23,7 @@ pub struct EvalArgs {
     /// Where to write metrics.json (default: beside the frames file).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Do not draw the plots.
+    /// Write metrics.json only: no plots, no `forecast_by_speed.json`.
     #[arg(long)]
     no_plots: bool,
 }
@@ -38,18 +38,42 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     }
     let dir = a.frames.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
     let out = a.out.clone().unwrap_or_else(|| dir.join("metrics.json"));
-    eval_to(&a.frames, a.recall, &out, !a.no_plots)
+    let (frames, report) = eval_to(&a.frames, a.recall, &out, !a.no_plots)?;
+    if !a.no_plots {
+        let out_dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        println!("{}", write_by_speed(&frames, &report, out_dir)?);
+    }
+    Ok(())
 }
 
-/// Scores `frames_path` at `recall`, writes `out` (and the plots beside it when `plots`).
-pub fn eval_to(frames_path: &Path, recall: f64, out: &Path, with_plots: bool) -> Result<()> {
+/// Writes `forecast_by_speed.json` and `l2_by_speed.png` into `dir`: the forecast error of `report`'s operating
+/// point by true speed beside the constant-velocity extrapolation of the same detections
+/// ([`metrics::forecast_by_speed`]). Returns the table it also makes, in Markdown.
+pub fn write_by_speed(frames: &[FrameRecord], report: &MetricsReport, dir: &Path) -> Result<String> {
+    let matching = metrics::match_frames(frames, report.operating_point.iou);
+    let by_speed = metrics::forecast_by_speed(frames, &matching, report.operating_point.score_threshold);
+    for (name, bytes) in [
+        ("forecast_by_speed.json", to_json(&by_speed)?),
+        ("l2_by_speed.png", render_chart(&speed_chart(&by_speed)).map_err(anyhow::Error::msg)?),
+    ] {
+        let path = dir.join(name);
+        traffic::trace::write_atomic(&path, &bytes)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(speed_table(&by_speed))
+}
+
+/// Scores `frames_path` at `recall`, writes `out` (and the plots beside it when `plots`); returns the frames and
+/// the report.
+pub fn eval_to(frames_path: &Path, recall: f64, out: &Path, with_plots: bool) -> Result<(Vec<FrameRecord>, MetricsReport)> {
     let frames = read_frames(frames_path)?;
     if frames.is_empty() {
         bail!("{}: no frames to score", frames_path.display());
     }
     let cfg = EvalConfig { recall, ..EvalConfig::default() };
     let report = evaluate(&frames, &cfg).with_context(|| format!("scoring {}", frames_path.display()))?;
-    write_report(&frames, &report, &cfg, out, with_plots)
+    write_report(&frames, &report, &cfg, out, with_plots)?;
+    Ok((frames, report))
 }
 
 /// Writes `report` (of `frames` under `cfg`) to `out`, and with `with_plots` its three pictures beside it.
@@ -114,4 +138,52 @@ pub fn plots(frames: &[FrameRecord], report: &MetricsReport, cfg: &EvalConfig) -
     };
     out.push(("l2_vs_horizon.png", render_chart(&chart).map_err(anyhow::Error::msg)?));
     Ok(out)
+}
+
+/// Forecast error by true speed as a Markdown table, the forecast beside constant velocity of its own boxes.
+fn speed_table(r: &metrics::ForecastBySpeed) -> String {
+    let mut t = String::from(
+        "| true speed (m/s) | pairs 1 s / 3 s | L2 1 s (cm): forecast / const. velocity | L2 3 s (cm): forecast / const. velocity | speed bias (m/s): forecast / const. velocity |\n|---|---|---|---|---|\n",
+    );
+    let range = |b: &metrics::SpeedBucket| match b.speed_below_mps {
+        Some(h) => format!("{}-{h}", b.speed_from_mps),
+        None => format!("{}+", b.speed_from_mps),
+    };
+    for (name, b) in r.buckets.iter().map(|b| (range(b), b)).chain(std::iter::once(("all".to_string(), &r.all))) {
+        t.push_str(&format!(
+            "| {name} | {} / {} | {:.0} / {:.0} | {:.0} / {:.0} | {:+.2} / {:+.2} |\n",
+            b.pairs_1s, b.pairs_3s, b.l2_1s_cm, b.cv_l2_1s_cm, b.l2_3s_cm, b.cv_l2_3s_cm, b.speed_bias_mps, b.cv_speed_bias_mps
+        ));
+    }
+    t.push_str(&format!(
+        "(constant velocity: each detection's centre moved at (its centre - the same actor's detection {lag} s earlier) / {lag} s, an oracle association; {} true positives without that history left out)\n",
+        r.without_history,
+        lag = r.cv_lag_s
+    ));
+    t
+}
+
+/// L2 at 1 s and 3 s against true speed, the forecast beside constant velocity of its own boxes.
+fn speed_chart(r: &metrics::ForecastBySpeed) -> Chart {
+    // Each bucket at its middle (the open last one 2.5 m/s above its edge).
+    let mid = |b: &metrics::SpeedBucket| b.speed_below_mps.map(|h| 0.5 * (b.speed_from_mps + h)).unwrap_or(b.speed_from_mps + 2.5);
+    let line = |label: &str, rgb: [u8; 3], v: fn(&metrics::SpeedBucket) -> (usize, f64)| Series {
+        label: label.into(),
+        points: r.buckets.iter().filter(|b| v(b).0 > 0).map(|b| (mid(b), v(b).1)).collect(),
+        rgb,
+    };
+    Chart {
+        title: format!("L2 by true speed, model and CV of its own boxes ({} pairs)", r.all.pairs_1s),
+        x_label: "true speed over the next second (m/s)".into(),
+        y_label: "L2 (cm)".into(),
+        x_range: None,
+        y_range: None,
+        series: vec![
+            line("model 1 s", PALETTE[0], |b| (b.pairs_1s, b.l2_1s_cm)),
+            line("CV 1 s", PALETTE[3], |b| (b.pairs_1s, b.cv_l2_1s_cm)),
+            line("model 3 s", PALETTE[1], |b| (b.pairs_3s, b.l2_3s_cm)),
+            line("CV 3 s", PALETTE[4], |b| (b.pairs_3s, b.cv_l2_3s_cm)),
+        ],
+        scatter: false,
+    }
 }

@@ -133,7 +133,9 @@ pub struct ValidateArgs {
     /// Score these sample ids (a file, one per line) instead of the val split.
     #[arg(long)]
     val_ids: Option<PathBuf>,
-    /// Output folder (created): `frames.jsonl`, `metrics.json` and its plots, `validation.json` (provenance).
+    /// Output folder (created): `frames.jsonl`, `metrics.json` and its plots, `validation.json` (provenance),
+    /// `detection_by_points.json`, `box_errors.json`, `detection_by_sequence.json`, `forecast_by_speed.json` and
+    /// `l2_by_speed.png`.
     #[arg(long)]
     out: PathBuf,
     /// Compute backend (as `train`).
@@ -187,6 +189,7 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     let errors: Vec<metrics::BoxErrors> = [report.operating_point.score_threshold, 0.5].iter().map(|&s| metrics::box_errors(&frames, s)).collect();
     spagnn::checkpoint::write_atomic(&a.out.join("box_errors.json"), &crate::results::to_json(&errors)?)?;
     println!("{}", box_errors_table(&errors));
+    println!("{}", crate::cmd_eval::write_by_speed(&frames, &report, &a.out)?);
     let by_sequence = detection_by_sequence(&scored);
     spagnn::checkpoint::write_atomic(&a.out.join("detection_by_sequence.json"), &crate::results::to_json(&by_sequence)?)?;
     println!("{}", sequence_table(&by_sequence));

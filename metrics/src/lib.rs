@@ -10,6 +10,7 @@
 mod bessel;
 mod box_errors;
 mod by_points;
+mod by_speed;
 mod collision;
 mod compare;
 mod distributions;
@@ -28,6 +29,7 @@ mod validate;
 pub use bessel::{i1_over_i0, log_i0, log_i0e};
 pub use box_errors::{AtIou07, BoxErrors, OBLIQUE_DEG, Spread, box_errors, is_oblique};
 pub use by_points::{POINTS_BUCKETS, PointsBucket, SubsetDetection, detection_by_points, detection_where};
+pub use by_speed::{CV_LAG_S, ForecastBySpeed, SPEED_BUCKETS_MPS, SpeedBucket, forecast_by_speed};
 pub use collision::{
     COLLISION_HORIZONS_S, CollisionRates, FrameCollisions, TrajectoryCollision, collision_counts, collision_rates,
     first_collision_times,
