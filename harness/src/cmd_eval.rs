@@ -36,14 +36,17 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     if !(a.recall > 0.0 && a.recall <= 1.0) {
         bail!("--recall {}: expected a fraction in (0, 1]", a.recall);
     }
-    let dir = a.frames.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
-    let out = a.out.clone().unwrap_or_else(|| dir.join("metrics.json"));
+    let out = a.out.clone().unwrap_or_else(|| folder_of(&a.frames).join("metrics.json"));
     let (frames, report) = eval_to(&a.frames, a.recall, &out, !a.no_plots)?;
     if !a.no_plots {
-        let out_dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        println!("{}", write_by_speed(&frames, &report, out_dir)?);
+        println!("{}", write_by_speed(&frames, &report, folder_of(&out))?);
     }
     Ok(())
+}
+
+/// The folder a file lies in, `.` for a bare file name: where the pictures beside it go.
+fn folder_of(file: &Path) -> &Path {
+    file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
 /// Writes `forecast_by_speed.json` and `l2_by_speed.png` into `dir`: the forecast error of `report`'s operating
@@ -81,7 +84,7 @@ pub fn write_report(frames: &[FrameRecord], report: &MetricsReport, cfg: &EvalCo
     traffic::trace::write_atomic(out, &to_json(report)?)?;
     eprintln!("wrote {}", out.display());
     if with_plots {
-        let plot_dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let plot_dir = folder_of(out);
         for (name, png) in plots(frames, report, cfg)? {
             let path = plot_dir.join(name);
             traffic::trace::write_atomic(&path, &png)?;

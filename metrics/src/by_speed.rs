@@ -122,10 +122,7 @@ pub fn forecast_by_speed(frames: &[FrameRecord], matching: &Matching, score_thre
         let (Some(l2_1), frame) = (pair.l2_cm[1], &frames[pair.frame]) else {
             continue;
         };
-        let now = &frame.actors[pair.actor];
-        let Some(det) = detection_of(frames, matching, pair.frame, &now.id, score_threshold) else {
-            continue;
-        };
+        let (now, det) = (&frame.actors[pair.actor], &frame.detections[pair.detection]);
         let truth_at = |h: f64| frame_at(frames, frame.t + h).and_then(|g| g.actors.iter().find(|a| a.id == now.id)).map(|a| a.bbox);
         let Some(t1) = truth_at(1.0) else { continue };
         let earlier = index_at(frames, frame.t - CV_LAG_S).and_then(|i| detection_of(frames, matching, i, &now.id, score_threshold));

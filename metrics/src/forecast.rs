@@ -103,6 +103,8 @@ pub struct ForecastPair {
     pub frame: usize,
     /// Index of the matched actor in that frame's `actors`.
     pub actor: usize,
+    /// Index of the true-positive detection in that frame's `detections`.
+    pub detection: usize,
     /// Centre error at each horizon, cm; `None` where the pair has no truth or no forecast entry at it.
     pub l2_cm: [Option<f64>; 3],
     /// Absolute heading error at each horizon, degrees; `None` exactly where `l2_cm` is.
@@ -118,14 +120,14 @@ pub fn forecast_pairs(frames: &[FrameRecord], matching: &Matching, score_thresho
     let mut pairs = Vec::new();
     for (f, frame) in frames.iter().enumerate() {
         let Some(outcomes) = matching.outcomes.get(f) else { continue };
-        for (det, outcome) in frame.detections.iter().zip(outcomes) {
+        for (detection, (det, outcome)) in frame.detections.iter().zip(outcomes).enumerate() {
             let MatchOutcome::TruePositive { actor } = *outcome else { continue };
             let Some(now) = frame.actors.get(actor) else { continue };
             if det.score < score_threshold {
                 continue;
             }
             let b = &det.bbox;
-            let mut pair = ForecastPair { frame: f, actor, l2_cm: [None; 3], heading_deg: [None; 3], laws_3s: None };
+            let mut pair = ForecastPair { frame: f, actor, detection, l2_cm: [None; 3], heading_deg: [None; 3], laws_3s: None };
             pair.l2_cm[0] = Some(100.0 * (b.x - now.bbox.x).hypot(b.y - now.bbox.y));
             pair.heading_deg[0] = Some(wrap_angle(b.heading - now.bbox.heading).abs().to_degrees());
             for (k, &h) in HORIZONS_S.iter().enumerate().skip(1) {
