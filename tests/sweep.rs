@@ -71,10 +71,11 @@ fn a_broken_run_is_reported_and_the_rest_finish() {
 /// `harness sweep --suite ci && cp results/ci/summary.json results/baselines/ci.json` when a change is meant).
 ///
 /// Relative tolerance 1e-4 (`0.01%`), not bit for bit: on one machine runs are byte-identical (tests/determinism.rs),
-/// but (most likely; the CPUs were not compared side by side) burn-flex picks its SIMD kernels at run time (macerator: AVX-512 where the CPU has it, else AVX2) and gemm
-/// sizes its blocks from the CPU's caches, so the float sums of the model's forward differ in order between CPU
-/// models. Measured between two machines: the learned rows move by at most 7.4e-7 relative, the SUMO-only rows
-/// (const-velocity, oracle) not at all; a change to the model, the data path or the metrics moves them by far more.
+/// but between CPU models the float sums of the model's forward come out in another order (most likely burn-flex's
+/// run-time SIMD choice, macerator picking AVX-512 where the CPU has it, and gemm's cache-sized blocks; the CPUs
+/// were not compared side by side). Measured between two machines: the learned rows move by at most 7.4e-7
+/// relative, the SUMO-only rows (const-velocity, oracle) not at all; a change to the model, the data path or the
+/// metrics moves them by far more.
 #[test]
 fn the_ci_suite_matches_its_committed_baseline() {
     let dir = scratch("sweep_ci");
