@@ -2,8 +2,9 @@
 //! actors it sees) -> predictor -> metrics, each frame scored once its 3 s future is known; the run is
 //! written to `results/<scenario>/<run_id>/` (run.json, frames.jsonl, metrics.json) and summarised.
 //!
-//! Predictors: the model (`spagnn` and its ablation variants, from a checkpoint) and the named baselines
-//! (`const-velocity`, `oracle`). The ego (`--ego`) is driven by SUMO (`sumo`: the loop is closed through the
+//! Predictors: the model (`spagnn` and its ablation variants, from a checkpoint), the paper's baselines built on
+//! its detector (`d+t+cv`, `d+t+ctrv`: detect, track, forecast; `e2e-slstm`, `e2e-csp`, `e2e-carnet`: end-to-end
+//! adapted second stages) and the named references (`const-velocity`, `oracle`). The ego (`--ego`) is driven by SUMO (`sumo`: the loop is closed through the
 //! sensor only) or by the forecast-aware planner of [`crate::ego_policy`] (`yield`: the predictor's forecasts
 //! of each frame set the speed commanded for the next step).
 //! A predictor sees each frame when it is simulated (a learned one: its sweep history and the map around the
@@ -51,8 +52,8 @@ pub struct ScenarioArgs {
     /// with those features.
     #[arg(long)]
     backend: Option<String>,
-    /// Who drives the ego: SUMO's driver model, or the forecast-aware planner that yields to the predictor's
-    /// forecasts (SUMO scenarios).
+    /// Who drives the ego: the simulator's own driver (SUMO's or highway-env's), or the forecast-aware planner
+    /// that yields to the predictor's forecasts.
     #[arg(long, value_enum, default_value_t = EgoPolicy::Sumo)]
     ego: EgoPolicy,
     /// Target recall of the operating point.
@@ -61,7 +62,7 @@ pub struct ScenarioArgs {
     /// Where runs go: `<root>/<scenario>/<run_id>/`.
     #[arg(long, default_value = "results")]
     results: PathBuf,
-    /// Run id (default: `<predictor>_<lidar>_s<seed>`, then `_2`, `_3`, ... if taken; an explicit id is never
+    /// Run id (default: `<predictor>_<lidar>[_yield]_s<seed>`, then `_2`, `_3`, ... if taken; an explicit id is never
     /// overwritten).
     #[arg(long)]
     run_id: Option<String>,
@@ -78,7 +79,7 @@ pub struct ScenarioArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EgoPolicy {
-    /// SUMO's own driver model (the loop is closed through the sensor only).
+    /// The simulator's own driver (SUMO's, or highway-env's; the loop is closed through the sensor only).
     Sumo,
     /// Follows its route at the road's speed and brakes for the predictor's forecasts.
     Yield,

@@ -65,7 +65,7 @@ fn builtin(name: &str) -> Option<Suite> {
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge"]),
             seeds: vec![1],
             // The shipped model (`models/spagnn_cpu`) beside the two baselines: CI guards its metrics and the
-            // closed loop it drives, bit for bit. 150 frames (15 s) keep the suite a few minutes on 2 cores.
+            // closed loop it drives within 0.01 % relative (bit for bit on one machine: tests/determinism.rs). 150 frames (15 s) keep the suite a few minutes on 2 cores.
             predictors: s(&["spagnn", "const-velocity", "oracle"]),
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
@@ -221,7 +221,7 @@ fn remove_stale_partials(runs_root: &Path, key: &RunKey) {
 /// `harness sweep` arguments.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
-    /// `ci`, `benchmark`, `ego`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, ego, frames).
+    /// `ci`, `benchmark`, `ego`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, ego, frames, checkpoints).
     #[arg(long)]
     suite: String,
     /// This shard only: `K/N` runs those with index % N == K (K from 0).
@@ -262,7 +262,7 @@ fn load_suite(name: &str) -> Result<Suite> {
     }
     let path = Path::new(name);
     if !path.is_file() {
-        bail!("--suite {name}: not a built-in suite (ci, benchmark) and no such file");
+        bail!("--suite {name}: not a built-in suite (ci, benchmark, ego) and no such file");
     }
     let text = std::fs::read_to_string(path).with_context(|| format!("--suite {name}"))?;
     let suite: Suite = toml::from_str(&text).map_err(|e| anyhow::anyhow!("--suite {name}: {}", e.to_string().trim_end()))?;

@@ -2,7 +2,7 @@
 //!
 //! The order of samples is a permutation per epoch drawn from `(seed, epoch)` and every random choice of an
 //! iteration from `(seed, iteration)`, so `--resume` continues exactly where an interrupted run stopped. A
-//! checkpoint (config.json, model.bpk, optimizer.bpk, state.json, loss_curve.png) is written every
+//! checkpoint (config.json, model.bpk, optimizer.bpk, state.json, grid.json, loss_curve.png) is written every
 //! `--checkpoint-every` iterations, on Ctrl-C and at the end; validation (the metrics crate's report on the
 //! set's `val` split, world frame) every `--val-every` iterations and at the end, into `metrics.json`.
 
@@ -57,7 +57,8 @@ pub struct TrainArgs {
     /// Validate every N iterations (0: only at the end).
     #[arg(long, default_value_t = 500)]
     val_every: u64,
-    /// Validation frames (from the val split, in order; 0: no validation).
+    /// Validation frames (from the val split, in 60-frame windows spread over it, starting at labelled frames;
+    /// 0: no validation).
     #[arg(long, default_value_t = 120)]
     val_frames: usize,
     /// Checkpoint every N iterations.
@@ -705,7 +706,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     let secs = started.elapsed().as_secs_f64();
     let done = trainer.iteration - start_it;
     eprintln!(
-        "train: {} iterations in {:.0} s ({:.2} s per iteration); checkpoint {} (config.json, model.bpk, optimizer.bpk, state.json, loss_curve.png{})",
+        "train: {} iterations in {:.0} s ({:.2} s per iteration); checkpoint {} (config.json, model.bpk, optimizer.bpk, state.json, grid.json, loss_curve.png{})",
         done,
         secs,
         secs / done.max(1) as f64,
