@@ -9,7 +9,7 @@ pub fn compute(flag: Option<&str>) -> anyhow::Result<(spagnn::Compute, spagnn::D
         Some(name) => name.parse::<spagnn::Compute>().map_err(|e| anyhow::anyhow!("--backend: {e}"))?,
         None => spagnn::Compute::from_env().map_err(anyhow::Error::msg)?,
     };
-    let device = c.device().map_err(anyhow::Error::msg)?;
+    let device = c.usable_device().map_err(anyhow::Error::msg)?;
     Ok((c, device))
 }
 

@@ -14,7 +14,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor, TensorData};
 
 /// A compute backend by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,6 +74,38 @@ impl Compute {
     }
 }
 
+impl Compute {
+    /// The device, checked by one small computation on it (1 + 2 summed on the device, read back): a GPU
+    /// backend whose driver, adapter or device is missing reports why, where the first real tensor would
+    /// otherwise panic deep inside CubeCL.
+    pub fn usable_device(self) -> Result<Device, String> {
+        let device = self.device()?;
+        if self == Self::Flex {
+            return Ok(device);
+        }
+        let probe = device.clone();
+        let quiet = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+            let t = Tensor::<1>::from_data(TensorData::new(vec![1.0f32, 2.0], [2]), &probe);
+            t.sum().into_data().convert::<f32>().try_to_vec::<f32>().ok().and_then(|v| v.first().copied())
+        }));
+        std::panic::set_hook(quiet);
+        match result {
+            Ok(Some(v)) if v == 3.0 => Ok(device),
+            Ok(v) => Err(format!("the `{}` backend computed 1 + 2 = {v:?} in its start-up check", self.name())),
+            Err(panic) => {
+                let why = panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "no message".into());
+                Err(format!("the `{}` backend cannot run on this machine: {}", self.name(), why.trim()))
+            }
+        }
+    }
+}
+
 impl FromStr for Compute {
     type Err = String;
 
@@ -105,6 +137,7 @@ mod tests {
         }
         assert!("gpu".parse::<Compute>().unwrap_err().contains("one of flex, libtorch, cuda, wgpu"));
         assert!(Compute::Flex.device().is_ok());
+        assert!(Compute::Flex.usable_device().is_ok());
         #[cfg(not(feature = "cuda"))]
         assert!(Compute::Cuda.device().unwrap_err().contains("--features cuda"));
     }
