@@ -84,23 +84,33 @@ impl Compute {
             return Ok(device);
         }
         let probe = device.clone();
-        let quiet = std::panic::take_hook();
-        std::panic::set_hook(Box::new(|_| {}));
+        // CubeCL fails on its own threads too (the caller then sees only a closed channel): every panic message
+        // of the check is kept, and the first one, the cause, is what gets reported.
+        let messages = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
+        let sink = messages.clone();
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let text = info
+                .payload()
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "no message".into());
+            if let Ok(mut m) = sink.lock() {
+                m.push(text);
+            }
+        }));
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
             let t = Tensor::<1>::from_data(TensorData::new(vec![1.0f32, 2.0], [2]), &probe);
             t.sum().into_data().convert::<f32>().try_to_vec::<f32>().ok().and_then(|v| v.first().copied())
         }));
-        std::panic::set_hook(quiet);
+        std::panic::set_hook(previous);
         match result {
             Ok(Some(v)) if v == 3.0 => Ok(device),
             Ok(v) => Err(format!("the `{}` backend computed 1 + 2 = {v:?} in its start-up check", self.name())),
-            Err(panic) => {
-                let why = panic
-                    .downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_else(|| "no message".into());
-                Err(format!("the `{}` backend cannot run on this machine: {}", self.name(), why.trim()))
+            Err(_) => {
+                let first = messages.lock().ok().and_then(|m| m.first().cloned()).unwrap_or_else(|| "no message".into());
+                Err(format!("the `{}` backend cannot run on this machine: {}", self.name(), first.trim()))
             }
         }
     }
