@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The GPU burst for a lent device machine: the model's forward and train step per sample, `cpu` and `paper`
-# presets, on the GPU (`wgpu`) and on the same machine's CPU (`flex`), in one call, each printed with its time.
+# presets on the cpu grid, then `paper` on its own grid (paper_hdl64), on the GPU (`wgpu`) and on the same
+# machine's CPU (`flex`), in one call, each printed with its time.
 #
 #   bash deploy/gpu/burst.sh pack     # here, before the device starts: the wgpu build (about 20 min on 2 cores),
 #                                     # stripped and gzipped into data/gpu/ with the libpython it links (~40 MB)
@@ -44,10 +45,18 @@ run)
     nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv 2>&1 || echo "burst: no nvidia-smi"
     ls /usr/share/vulkan/icd.d /etc/vulkan/icd.d 2>&1 || true
     set +e
-    CUBECL_WGPU_DEFAULT_DEVICE='DiscreteGpu(0)' "$bin/harness" bench model --preset cpu,paper --backend wgpu --no-peer
+    export CUBECL_WGPU_DEFAULT_DEVICE='DiscreteGpu(0)'
+    "$bin/harness" bench model --preset cpu,paper --backend wgpu --no-peer
     gpu=$?
+    if [ $gpu -eq 0 ]; then
+        # The paper preset on its own grid (250 x 400 x 700), the size it was designed for.
+        "$bin/harness" bench model --preset paper --grid paper_hdl64 --backend wgpu --no-peer --warmup 1 --iters 3
+        gpu=$?
+    fi
     "$bin/harness" bench model --preset cpu,paper --backend flex --no-peer
-    echo "burst: wgpu exit $gpu, flex exit $?"
+    cpu=$?
+    "$bin/harness" bench model --preset paper --grid paper_hdl64 --backend flex --no-peer --warmup 1 --iters 3
+    echo "burst: wgpu exit $gpu, flex exit $cpu / $?"
     exit $gpu
     ;;
 *)

@@ -3,8 +3,9 @@
 //! on first use), both on 2 threads, printed side by side with the ratio and the parameter counts (equal counts
 //! are the check that the two are the same network).
 //!
-//! Both sides take the same input: the cpu BEV grid (50 x 100 x 175 LiDAR + 17 map channels), about 2 % of
-//! LiDAR cells occupied, a random 0/1 map, and `--actors` boxes of 4.5 x 2 m on a regular grid over the extent
+//! Both sides take the same input: the cpu BEV grid (50 x 100 x 175 LiDAR + 17 map channels; `--grid` another,
+//! burn alone), about 2 % of LiDAR cells occupied, a random 0/1 map, and `--actors` boxes of 4.5 x 2 m on a
+//! regular grid over the extent
 //! with headings spread over the circle. Forward = backbone + header + the second stage on those boxes (no
 //! decoding); train step = forward + detection targets, hard negative mining, losses, backward, Adam.
 
@@ -127,12 +128,16 @@ fn peer(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize) -> Resul
 }
 
 /// `harness bench model`.
-pub fn bench_model(presets: &[String], variant: &str, actors: usize, warmup: usize, iters: usize, no_peer: bool, backend: Option<&str>) -> Result<()> {
-    let (compute, device) = crate::model_io::compute(backend)?;
-    let grid = BevGrid::cpu();
-    let input = input_config(&grid, sensor_sim::MAP_CHANNELS.len());
+#[allow(clippy::too_many_arguments)]
+pub fn bench_model(presets: &[String], variant: &str, actors: usize, warmup: usize, iters: usize, no_peer: bool, backend: Option<&str>, grid_name: &str) -> Result<()> {
+    let grid = crate::cmd_generate::grid_preset(grid_name)?;
+    if grid != BevGrid::cpu() && !no_peer {
+        bail!("--grid {grid_name}: the PyTorch peer builds the cpu grid's input only; add --no-peer to time burn alone on this grid");
+    }
     let variant = Variant::parse(variant).with_context(|| format!("--variant {variant}: unknown"))?;
-    println!("bench model: one sample of the cpu grid ({} x {} x {} + {} map channels), {actors} actors, variant {}, 2 threads, median of {iters} after {warmup} warm-up", input.lidar_channels, input.ny, input.nx, input.map_channels, variant.name());
+    let (compute, device) = crate::model_io::compute(backend)?;
+    let input = input_config(&grid, sensor_sim::MAP_CHANNELS.len());
+    println!("bench model: one sample of the {grid_name} grid ({} x {} x {} + {} map channels), {actors} actors, variant {}, 2 threads, median of {iters} after {warmup} warm-up", input.lidar_channels, input.ny, input.nx, input.map_channels, variant.name());
     for p in presets {
         let mut cfg = SpagnnConfig::preset(p, input.clone())?;
         cfg.variant = variant;

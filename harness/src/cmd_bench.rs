@@ -64,6 +64,10 @@ enum BenchWhat {
         /// Our side's compute backend (flex; libtorch, cuda, wgpu in builds with those features).
         #[arg(long)]
         backend: Option<String>,
+        /// The input's BEV grid: `cpu` (both sides), or `paper_hdl64` / `paper_hdl32` / a grid TOML (burn only,
+        /// with --no-peer: the PyTorch script builds the cpu grid's input).
+        #[arg(long, default_value = "cpu")]
+        grid: String,
     },
 }
 
@@ -72,7 +76,9 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
     match &a.what {
         BenchWhat::Traffic { scenario, seed, steps, repeat } => bench_traffic(scenario, *seed, *steps, *repeat),
         BenchWhat::Lidar { profile, repeat, seed } => crate::bench_lidar::bench_lidar(profile, *repeat, *seed),
-        BenchWhat::Model { preset, variant, actors, warmup, iters, no_peer, backend } => crate::bench_model::bench_model(preset, variant, *actors, *warmup, *iters, *no_peer, backend.as_deref()),
+        BenchWhat::Model { preset, variant, actors, warmup, iters, no_peer, backend, grid } => {
+            crate::bench_model::bench_model(preset, variant, *actors, *warmup, *iters, *no_peer, backend.as_deref(), grid)
+        }
     }
 }
 
