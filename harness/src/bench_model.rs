@@ -5,9 +5,9 @@
 //!
 //! Both sides take the same input: the cpu BEV grid (50 x 100 x 175 LiDAR + 17 map channels; `--grid` another,
 //! burn alone), about 2 % of LiDAR cells occupied, a random 0/1 map, and `--actors` boxes of 4.5 x 2 m on a
-//! regular grid over the extent
-//! with headings spread over the circle. Forward = backbone + header + the second stage on those boxes (no
-//! decoding); train step = forward + detection targets, hard negative mining, losses, backward, Adam.
+//! regular grid over the extent with headings spread over the circle. Forward = backbone + header + the second
+//! stage on those boxes (no decoding); train step = forward + detection targets, hard negative mining, losses,
+//! backward, Adam.
 
 use std::process::{Command, Stdio};
 use std::time::Instant;

@@ -4,8 +4,8 @@
 //!
 //! Predictors: the model (`spagnn` and its ablation variants, from a checkpoint), the paper's baselines built on
 //! its detector (`d+t+cv`, `d+t+ctrv`: detect, track, forecast; `e2e-slstm`, `e2e-csp`, `e2e-carnet`: end-to-end
-//! adapted second stages) and the named references (`const-velocity`, `oracle`). The ego (`--ego`) is driven by SUMO (`sumo`: the loop is closed through the
-//! sensor only) or by the forecast-aware planner of [`crate::ego_policy`] (`yield`: the predictor's forecasts
+//! adapted second stages) and the named references (`const-velocity`, `oracle`). The ego (`--ego`) is driven by
+//! the simulator (`sumo`: the loop is closed through the sensor only) or by the forecast-aware planner of [`crate::ego_policy`] (`yield`: the predictor's forecasts
 //! of each frame set the speed commanded for the next step).
 //! A predictor sees each frame when it is simulated (a learned one: its sweep history and the map around the
 //! ego), never the future, with one named exception: the `oracle`, which with `--ego sumo` reads the recorded
@@ -62,8 +62,8 @@ pub struct ScenarioArgs {
     /// Where runs go: `<root>/<scenario>/<run_id>/`.
     #[arg(long, default_value = "results")]
     results: PathBuf,
-    /// Run id (default: `<predictor>_<lidar>[_yield]_s<seed>`, then `_2`, `_3`, ... if taken; an explicit id is never
-    /// overwritten).
+    /// Run id (default: `<predictor>_<lidar>[_yield]_s<seed>`, then `_2`, `_3`, ... if taken; an explicit id is
+    /// never overwritten).
     #[arg(long)]
     run_id: Option<String>,
     /// Draw every Nth frame into bev/NNNNNN.png and scenario.gif (0: no pictures).

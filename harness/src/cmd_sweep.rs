@@ -65,7 +65,8 @@ fn builtin(name: &str) -> Option<Suite> {
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge"]),
             seeds: vec![1],
             // The shipped model (`models/spagnn_cpu`) beside the two baselines: CI guards its metrics and the
-            // closed loop it drives within 0.01 % relative (bit for bit on one machine: tests/determinism.rs). 150 frames (15 s) keep the suite a few minutes on 2 cores.
+            // closed loop it drives within 0.01 % relative (bit for bit on one machine: tests/determinism.rs).
+            // 150 frames (15 s) keep the suite a few minutes on 2 cores.
             predictors: s(&["spagnn", "const-velocity", "oracle"]),
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
@@ -221,7 +222,8 @@ fn remove_stale_partials(runs_root: &Path, key: &RunKey) {
 /// `harness sweep` arguments.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
-    /// `ci`, `benchmark`, `ego`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, ego, frames, checkpoints).
+    /// `ci`, `benchmark`, `ego`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, ego, frames,
+    /// checkpoints).
     #[arg(long)]
     suite: String,
     /// This shard only: `K/N` runs those with index % N == K (K from 0).

@@ -72,9 +72,7 @@ impl Compute {
             Self::Wgpu => missing("wgpu"),
         }
     }
-}
 
-impl Compute {
     /// The device, checked by one small computation on it (1 + 2 summed on the device, read back): a GPU
     /// backend whose driver, adapter or device is missing reports why, where the first real tensor would
     /// otherwise panic deep inside CubeCL.
