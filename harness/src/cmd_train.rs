@@ -22,7 +22,7 @@ use spagnn::checkpoint::{LossPoint, sha256_hex};
 use spagnn::train::{TrainError, Trainer};
 use spagnn::{Spagnn, SpagnnConfig, Variant};
 
-use crate::model_io::{TrainSet, frame_record};
+use crate::model_io::{TrainSet, frame_record, test_time_turns};
 use crate::plot::{Chart, PALETTE, Series, render_chart};
 
 /// `harness train` arguments.
@@ -74,7 +74,7 @@ pub struct TrainArgs {
     #[arg(long)]
     base_lr: Option<f64>,
     /// Start from this checkpoint's backbone and header (same preset and input; any variant), and take its
-    /// `config.json` detect section (NMS, voting): the ablations on one shared detector.
+    /// `config.json` detect section (NMS, voting, test-time turns): the ablations on one shared detector.
     #[arg(long, value_name = "DIR")]
     init_backbone: Option<PathBuf>,
     /// Train the second stage only: the backbone and header get no gradient (with --init-backbone).
@@ -392,7 +392,8 @@ pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids
     let mut seq_index: Vec<String> = Vec::new();
     for id in ids {
         let s = set.load(id)?;
-        let dets = model.infer(cfg, &s.sample.input, device);
+        let turned: Vec<(spagnn::SampleInput, f32)> = test_time_turns(cfg).into_iter().map(|(load, back)| set.load_turned(id, load).map(|t| (t.sample.input, back))).collect::<Result<_>>()?;
+        let dets = model.infer_views(cfg, &s.sample.input, &turned, device);
         let mut rec = frame_record(&s, &dets);
         let k = seq_index.iter().position(|q| *q == s.sequence).unwrap_or_else(|| {
             seq_index.push(s.sequence.clone());

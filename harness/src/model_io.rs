@@ -175,14 +175,9 @@ impl TrainSet {
         let turned = theta != 0.0;
         // Turned, every sweep is moved into the current LiDAR frame here and turned, and carries the current
         // pose, so that voxelize moves none of them again.
-        let sweep = |t: f64, ego: Pose2, mut points: Vec<[f32; 4]>| {
+        let sweep = |t: f64, ego: Pose2, points: Vec<[f32; 4]>| {
             if turned {
-                let m = turn.compose(&sensor_sim::current_lidar_from_past_lidar(pose, ego, &self.mount));
-                for p in &mut points {
-                    let [x, y] = m.apply(f64::from(p[0]), f64::from(p[1]));
-                    (p[0], p[1]) = (x as f32, y as f32);
-                }
-                return Sweep { t, ego: pose, points, ..Sweep::default() };
+                return turned_sweep(t, ego, points, pose, &self.mount, &turn);
             }
             Sweep { t, ego, points, ..Sweep::default() }
         };
@@ -208,6 +203,37 @@ impl TrainSet {
         }
         Ok(LoadedSample { sample: TrainSample { input: sample_input(bev, &map), actors: targets }, sequence: seq.to_string(), frame, world_from_lidar, actors, ego: pose })
     }
+}
+
+/// A sweep taken at ego pose `ego` moved into the LiDAR frame of ego pose `current` and turned by `turn` there;
+/// it carries `current` as its pose, so that voxelize moves it no further.
+fn turned_sweep(t: f64, ego: Pose2, mut points: Vec<[f32; 4]>, current: Pose2, mount: &EgoFromLidar, turn: &Rigid2) -> Sweep {
+    let m = turn.compose(&sensor_sim::current_lidar_from_past_lidar(current, ego, mount));
+    for p in &mut points {
+        let [x, y] = m.apply(f64::from(p[0]), f64::from(p[1]));
+        (p[0], p[1]) = (x as f32, y as f32);
+    }
+    Sweep { t, ego: current, points, ..Sweep::default() }
+}
+
+/// The model's input of the scene that `history` (newest sweep: the current frame) and `map` (its raster) show,
+/// turned by `theta` radians about the LiDAR origin: each sweep's returns turned and voxelized again, the raster
+/// turned by [`turn_raster`]. What [`TrainSet::load_turned`] builds from a stored sample, from a live history.
+pub fn turned_input(grid: &BevGrid, history: &SweepHistory, mount: &EgoFromLidar, map: &Tensor3<u8>, theta: f64) -> Result<SampleInput> {
+    let Some(current) = history.current().map(|s| s.ego) else { bail!("no sweep to turn") };
+    let turn = Rigid2::from_pose(Pose2::new(0.0, 0.0, theta));
+    let mut turned = SweepHistory::for_grid(grid);
+    for s in (0..history.len()).rev().filter_map(|age| history.get(age)) {
+        turned.push(turned_sweep(s.t, s.ego, s.points.clone(), current, mount, &turn));
+    }
+    let (bev, _) = voxelize(grid, &turned, mount, &FlatGround(0.0))?;
+    Ok(sample_input(bev, &turn_raster(map, grid, theta)))
+}
+
+/// The test-time turns of a checkpoint's configuration, degrees to radians: (the angle for loading or
+/// voxelizing, the angle for turning boxes back).
+pub fn test_time_turns(cfg: &spagnn::SpagnnConfig) -> Vec<(f64, f32)> {
+    cfg.detect.test_time_turns_deg.iter().map(|&deg| (f64::from(deg).to_radians(), deg.to_radians())).collect()
 }
 
 /// A `[c, ny, nx]` raster of `grid` turned by `theta` about the LiDAR origin: each cell takes the value of the
@@ -400,6 +426,32 @@ mod tests {
         dir.finish_sequence(&info, &poses).unwrap();
         dir.write_manifest(serde_json::to_value(&profile).unwrap(), grid.clone(), &sensor_sim::MAP_CHANNELS).unwrap();
         (grid, mount)
+    }
+
+    /// Test-time turns build in the loop (from the live sweep history) exactly what validation loads from the
+    /// stored sample: the same returns turned into the same cells, the same raster.
+    #[test]
+    fn a_live_turned_input_is_the_stored_turned_sample() {
+        let root = std::env::temp_dir().join(format!("interplay-turn-live-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let (grid, mount) = tiny_set(&root);
+        let set = TrainSet::open(&root).unwrap();
+        let mut history = SweepHistory::for_grid(&grid);
+        for k in 0..2u64 {
+            let raw = set.dataset.sample(&sensor_sim::dataset::sample_id("t_s0001", k)).unwrap();
+            history.push(Sweep { t: k as f64 * 0.1, ego: set.poses["t_s0001"][k as usize], points: raw.points, ..Sweep::default() });
+        }
+        let id = "t_s0001_000001";
+        let raw = set.dataset.sample(id).unwrap();
+        let map = Tensor3 { shape: [raw.map_shape[0], raw.map_shape[1], raw.map_shape[2]], data: raw.map };
+        for theta in [0.3, -0.17, std::f64::consts::PI] {
+            let live = turned_input(&grid, &history, &mount, &map, theta).unwrap();
+            let stored = set.load_turned(id, theta).unwrap().sample.input;
+            assert!(live.lidar.iter().any(|&v| v > 0.0), "theta {theta}: some returns in the grid");
+            assert_eq!(live, stored, "theta {theta}");
+        }
+        assert!(turned_input(&grid, &SweepHistory::for_grid(&grid), &mount, &map, 0.3).is_err(), "no sweep, no input");
+        let _ = std::fs::remove_dir_all(&root);
     }
 
     #[test]

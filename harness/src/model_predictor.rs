@@ -11,7 +11,7 @@ use scene::{MapElements, SceneFrame};
 use sensor_sim::{BevGrid, EgoFromLidar, FlatGround, MAP_CHANNELS, MapRasterizer, Sweep, SweepHistory, voxelize};
 use spagnn::{Device, Spagnn, SpagnnConfig};
 
-use crate::model_io::{input_config, sample_input, to_world};
+use crate::model_io::{input_config, sample_input, test_time_turns, to_world, turned_input};
 
 /// Name of the grid file a training run writes beside its checkpoint.
 pub const GRID_FILE: &str = "grid.json";
@@ -83,9 +83,13 @@ impl ModelPredictor {
         let (bev, _) = voxelize(&self.grid, &self.history, &self.mount, &FlatGround(0.0))?;
         let t1 = Instant::now();
         let map = self.rasterizer.rasterize(&self.grid, frame.ego.pose(), &self.mount, &frame.signals)?;
+        let turned: Vec<(spagnn::SampleInput, f32)> = test_time_turns(&self.config)
+            .into_iter()
+            .map(|(voxelize_at, back)| turned_input(&self.grid, &self.history, &self.mount, &map, voxelize_at).map(|t| (t, back)))
+            .collect::<Result<_>>()?;
         let input = sample_input(bev, &map);
         let t2 = Instant::now();
-        let dets = self.model.infer(&self.config, &input, &self.device);
+        let dets = self.model.infer_views(&self.config, &input, &turned, &self.device);
         let world_from_lidar = self.mount.world_from_lidar(frame.ego.pose());
         let records = dets.iter().map(|d| to_world(d, &world_from_lidar)).collect();
         let t3 = Instant::now();

@@ -129,6 +129,14 @@ pub struct DetectConfig {
     /// the paper). Every positive anchor regresses the whole box, so their mean is less noisy than the best one.
     #[serde(default)]
     pub vote_iou: Option<f64>,
+    /// Test-time augmentation (inference): the scene is also seen turned by each of these angles (degrees,
+    /// counter-clockwise about the LiDAR origin: the turned sweeps voxelized again and the map raster turned, as
+    /// `harness train --turn-deg` turns training scenes). Each view's candidates are turned back and join the
+    /// vote that places each of the plain view's detections (see [`crate::detect::fuse`]); what is detected, and
+    /// the scores, stay the plain view's. Needs `vote_iou`. Empty: off, as in the paper. Each angle costs one
+    /// more voxelization and backbone pass; the second stage reads the plain view's features.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub test_time_turns_deg: Vec<f32>,
 }
 
 /// The Rotated RoI region and resolution.
@@ -256,7 +264,7 @@ impl SpagnnConfig {
             stem_stride: 2,
             header_layers: 4,
             header_width: 256,
-            detect: DetectConfig { top_k: 200, nms_iou: 0.1, score_threshold: 0.05, anchor_length_m: 4.5, anchor_width_m: 2.0, vote_iou: None },
+            detect: DetectConfig { top_k: 200, nms_iou: 0.1, score_threshold: 0.05, anchor_length_m: 4.5, anchor_width_m: 2.0, vote_iou: None, test_time_turns_deg: Vec::new() },
             rroi: RroiRegion { ahead_m: 31.0, behind_m: 10.0, half_width_m: 12.5, pixel_m: 1.0 },
             gnn: GnnConfig { steps: 3, cnn_r_widths: [256, 384, 512], mlp_hidden: 256, edge_hidden: 256, state_embed: 64 },
             future_steps: FUTURE_STEPS,
@@ -334,6 +342,12 @@ impl SpagnnConfig {
             if !(v > self.detect.nms_iou && v <= 1.0) {
                 return bad(format!("detect: vote_iou {v} must lie in (nms_iou {}, 1]", self.detect.nms_iou));
             }
+        }
+        if let Some(a) = self.detect.test_time_turns_deg.iter().find(|a| !(a.is_finite() && a.abs() <= 180.0)) {
+            return bad(format!("detect: test-time turn {a} deg must lie in [-180, 180]"));
+        }
+        if !self.detect.test_time_turns_deg.is_empty() && self.detect.vote_iou.is_none() {
+            return bad("detect: test_time_turns_deg needs vote_iou (the turned views' candidates join the vote)".into());
         }
         if self.detect.top_k == 0 || !(0.0..=1.0).contains(&self.detect.nms_iou) {
             return bad(format!("detect: top_k {} and nms_iou {} (0..1)", self.detect.top_k, self.detect.nms_iou));
@@ -503,6 +517,29 @@ mod tests {
             let mut d = c.clone();
             d.detect.vote_iou = Some(v);
             assert_eq!(d.validate().is_ok(), ok, "vote_iou {v}");
+        }
+    }
+
+    #[test]
+    fn test_time_turns_are_off_by_default_unwritten_and_checked() {
+        let c = SpagnnConfig::cpu(cpu_input());
+        assert!(c.detect.test_time_turns_deg.is_empty(), "the paper decodes one view");
+        // Off, the field is not written, so configs written before it existed read back byte for byte.
+        let json = serde_json::to_value(&c).unwrap();
+        assert!(json["detect"].get("test_time_turns_deg").is_none());
+        assert_eq!(serde_json::from_value::<SpagnnConfig>(json).unwrap(), c);
+        for (v, ok) in [(vec![-10.0, 10.0], true), (vec![180.0], true), (vec![10.0, 181.0], false), (vec![f32::NAN], false)] {
+            let mut d = c.clone();
+            d.detect.vote_iou = Some(0.7);
+            d.detect.test_time_turns_deg = v.clone();
+            assert_eq!(d.validate().is_ok(), ok, "turns {v:?}");
+            if !ok {
+                continue;
+            }
+            let back: SpagnnConfig = serde_json::from_str(&serde_json::to_string(&d).unwrap()).unwrap();
+            assert_eq!(back.detect.test_time_turns_deg, v);
+            d.detect.vote_iou = None;
+            assert!(d.validate().is_err(), "turns without voting");
         }
     }
 }

@@ -137,12 +137,23 @@ fn sigmoid(x: f32) -> f32 {
 /// # Shapes
 /// `logits`: `h * w` values (row-major); `boxes`: `6 * h * w` (channel-major, `[6, h, w]`).
 pub fn decode(anchors: &Anchors, logits: &[f32], boxes: &[f32], top_k: usize, nms_iou: f64, vote_iou: Option<f64>, score_threshold: f32) -> Vec<Detection> {
+    let candidates = candidates(anchors, logits, boxes, top_k);
+    let kept = match vote_iou {
+        Some(t) => vote(nms(candidates.clone(), nms_iou), &candidates, t),
+        None => nms(candidates, nms_iou),
+    };
+    kept.into_iter().filter(|d| d.score >= score_threshold).collect()
+}
+
+/// The `top_k` anchors of one sample by score (ties in anchor order), decoded, by descending score; anchors with
+/// a non-finite logit or box are left out. Shapes as [`decode`].
+pub fn candidates(anchors: &Anchors, logits: &[f32], boxes: &[f32], top_k: usize) -> Vec<Detection> {
     let n = anchors.len();
     let mut order: Vec<usize> = (0..n.min(logits.len())).collect();
     let key = |i: usize| if logits[i].is_nan() { f32::NEG_INFINITY } else { logits[i] };
     order.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
     order.truncate(top_k);
-    let candidates: Vec<Detection> = order
+    order
         .into_iter()
         .filter(|&k| logits[k].is_finite())
         .map(|k| {
@@ -151,12 +162,29 @@ pub fn decode(anchors: &Anchors, logits: &[f32], boxes: &[f32], top_k: usize, nm
             Detection { score: sigmoid(logits[k]), bbox: anchors.decode(i, j, v) }
         })
         .filter(|d| [d.bbox.x, d.bbox.y, d.bbox.heading, d.bbox.length, d.bbox.width].iter().all(|v| v.is_finite()))
-        .collect();
-    let kept = match vote_iou {
-        Some(t) => vote(nms(candidates.clone(), nms_iou), &candidates, t),
-        None => nms(candidates, nms_iou),
-    };
-    kept.into_iter().filter(|d| d.score >= score_threshold).collect()
+        .collect()
+}
+
+/// A box seen in a view of the scene turned by `theta` (radians, counter-clockwise about the origin), turned back
+/// into the plain view; the heading stays in (-pi, pi].
+pub fn turn_back(b: BevBox, theta: f32) -> BevBox {
+    use std::f32::consts::PI;
+    let (s, c) = (-theta).sin_cos();
+    let heading = (b.heading - theta + PI).rem_euclid(2.0 * PI) - PI;
+    BevBox { x: c * b.x - s * b.y, y: s * b.x + c * b.y, heading, ..b }
+}
+
+/// Fuses the candidates of several views of one sample, each already in the plain view's frame (`views[0]` the
+/// plain view's, by descending score). The plain view decides what is detected and how surely, as [`decode`]
+/// does: greedy NMS of its candidates at `nms_iou`. Each kept box is then voted ([`vote`]) at `vote_iou` over the
+/// candidates of every view, by descending score, so the turned views only help place it; scores are the plain
+/// view's, and those >= `score_threshold` are returned. With the plain view alone this is [`decode`]'s result.
+pub fn fuse(views: &[Vec<Detection>], nms_iou: f64, vote_iou: f64, score_threshold: f32) -> Vec<Detection> {
+    let Some(plain) = views.first() else { return Vec::new() };
+    let kept = nms(plain.clone(), nms_iou);
+    let mut union: Vec<Detection> = views.concat();
+    union.sort_by(|a, b| b.score.total_cmp(&a.score));
+    vote(kept, &union, vote_iou).into_iter().filter(|d| d.score >= score_threshold).collect()
 }
 
 /// Box voting: each kept detection's box is replaced by the score-weighted mean of the `candidates` whose rotated
@@ -348,6 +376,49 @@ mod tests {
     fn anchors() -> Anchors {
         let input = InputConfig { lidar_channels: 5, map_channels: 17, nx: 100, ny: 50, x_min_m: -20.0, y_min_m: -10.0, voxel_m: 0.4 };
         Anchors::new(&SpagnnConfig::cpu(input))
+    }
+
+    #[test]
+    fn turned_boxes_turn_back_corner_for_corner() {
+        let b = BevBox { x: 7.3, y: 4.1, heading: 2.9, length: 4.6, width: 1.9 };
+        for deg in [-20.0f32, -10.0, 10.0, 45.0, 180.0] {
+            let theta = deg.to_radians();
+            // The box as the turned view sees it: every point turned by theta.
+            let (s, c) = (f64::from(theta).sin(), f64::from(theta).cos());
+            let turn = |[x, y]: [f64; 2]| [c * x - s * y, s * x + c * y];
+            let [tx, ty] = turn([f64::from(b.x), f64::from(b.y)]);
+            let seen = BevBox { x: tx as f32, y: ty as f32, heading: b.heading + theta, ..b };
+            let back = turn_back(seen, theta);
+            let (o, r) = (b.to_oriented(), back.to_oriented());
+            // The front stays the front, and the corners come back where they were.
+            for (p, q) in o.corners().iter().chain([&o.front_center()]).zip(r.corners().iter().chain([&r.front_center()])) {
+                assert!((p[0] - q[0]).abs() < 1e-4 && (p[1] - q[1]).abs() < 1e-4, "{deg} deg: {p:?} vs {q:?}");
+            }
+            assert!(back.heading.abs() <= std::f32::consts::PI, "{deg} deg: heading {}", back.heading);
+        }
+    }
+
+    #[test]
+    fn fusion_keeps_the_plain_views_detections_and_votes_over_every_view() {
+        let car = BevBox { x: 0.0, y: 0.0, heading: 0.0, length: 4.5, width: 1.8 };
+        let far = BevBox { x: 20.0, y: 5.0, heading: 1.0, ..car };
+        let det = |score, bbox| Detection { score, bbox };
+        let plain = vec![det(0.9, car), det(0.6, far)];
+        // The turned view sees the car 0.2 m further along x, facing the same way, and a box the plain view has not.
+        let turned = vec![det(0.95, BevBox { x: 0.2, ..car }), det(0.8, BevBox { x: -15.0, ..car }), det(0.9, BevBox { x: -0.2, heading: std::f32::consts::PI, ..car })];
+        let out = fuse(&[plain.clone(), turned], 0.1, 0.5, 0.0);
+        // What is detected, and how surely, is the plain view's.
+        assert_eq!(out.iter().map(|d| d.score).collect::<Vec<_>>(), vec![0.9, 0.6]);
+        // The car's box is the score-weighted mean of its aligned candidates (the reversed one does not vote).
+        let want = (0.95 * 0.2) / (0.9 + 0.95);
+        assert!((out[0].bbox.x - want).abs() < 1e-6 && out[0].bbox.heading == 0.0, "{:?}", out[0].bbox);
+        // The far box had no turned candidate: unchanged.
+        assert_eq!(out[1].bbox, far);
+        // The threshold applies to the plain scores.
+        assert_eq!(fuse(&[plain.clone(), Vec::new()], 0.1, 0.5, 0.7).len(), 1);
+        // The plain view alone is decode's voting.
+        assert_eq!(fuse(&[plain.clone()], 0.1, 0.5, 0.0), vote(nms(plain.clone(), 0.1), &plain, 0.5));
+        assert!(fuse(&[], 0.1, 0.5, 0.0).is_empty());
     }
 
     #[test]

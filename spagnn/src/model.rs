@@ -7,13 +7,14 @@ use scene::rotated_iou;
 
 use crate::backbone::{Backbone, HeaderOutput};
 use crate::config::{STEP_S, SpagnnConfig};
-use crate::detect::{Anchors, BevBox, Detection, decode, detection_loss, detection_targets};
+use crate::detect::{Anchors, BevBox, Detection, candidates, decode, detection_loss, detection_targets, fuse, turn_back};
 use crate::loss::trajectory_nll;
 use crate::relational::SecondStage;
 use crate::transform::STATE_DIM;
 
 /// Most actors the second stage takes per sample (the dense masked max is `n^2`).
 pub const MAX_ACTORS: usize = 100;
+
 
 /// One sample's input tensors, sensor_sim's layout.
 #[derive(Debug, Clone, PartialEq)]
@@ -199,17 +200,52 @@ impl Spagnn {
     }
 
     /// Inference on one sample: detections (score >= `cfg.detect.score_threshold`, at most [`MAX_ACTORS`]) and
-    /// their forecasts, BEV frame.
+    /// their forecasts, BEV frame. No test-time views: see [`infer_views`](Self::infer_views).
     pub fn infer(&self, cfg: &SpagnnConfig, input: &SampleInput, device: &Device) -> Vec<DetectionForecast> {
+        self.infer_views(cfg, input, &[], device)
+    }
+
+    /// [`infer`](Self::infer) with test-time turned views: `turned` holds the inputs of the same scene turned by
+    /// each angle (radians, counter-clockwise about the LiDAR origin; see `cfg.detect.test_time_turns_deg`).
+    /// Every view's top-k candidates are turned back; the plain view's NMS decides the detections and their scores,
+    /// and each box is voted over every view's candidates ([`fuse`]); the second stage reads the plain view's
+    /// features. With no turned view this is the plain decoding (top-k, NMS, voting).
+    pub fn infer_views(&self, cfg: &SpagnnConfig, input: &SampleInput, turned: &[(SampleInput, f32)], device: &Device) -> Vec<DetectionForecast> {
+        let d = &cfg.detect;
         let (lidar, map) = Self::input_tensors(cfg, &[input], device);
         let out = self.header(lidar, map);
-        let mut dets = Self::detections(cfg, &out, cfg.detect.score_threshold).remove(0);
+        if turned.is_empty() {
+            let dets = Self::detections(cfg, &out, d.score_threshold).remove(0);
+            return self.forecast(cfg, out.features, dets);
+        }
+        let anchors = Anchors::new(cfg);
+        let mut views = vec![Self::candidates(&anchors, &out, d.top_k)];
+        for (view, theta) in turned {
+            let (l, m) = Self::input_tensors(cfg, &[view], device);
+            let seen = self.header(l, m);
+            views.push(Self::candidates(&anchors, &seen, d.top_k).into_iter().map(|c| Detection { bbox: turn_back(c.bbox, *theta), ..c }).collect());
+        }
+        // Validation makes every configuration with turns vote.
+        let dets = fuse(&views, d.nms_iou, d.vote_iou.unwrap_or(1.0), d.score_threshold);
+        self.forecast(cfg, out.features, dets)
+    }
+
+    /// The top-k candidates of a one-sample header output.
+    fn candidates(anchors: &Anchors, out: &HeaderOutput, top_k: usize) -> Vec<Detection> {
+        let logits: Vec<f32> = out.logits.clone().into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+        let boxes: Vec<f32> = out.boxes.clone().into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+        candidates(anchors, &logits, &boxes, top_k)
+    }
+
+    /// The second stage on the detections of one sample (at most [`MAX_ACTORS`] kept), with its `[1, c, h, w]`
+    /// features.
+    fn forecast(&self, cfg: &SpagnnConfig, features: Tensor<4>, mut dets: Vec<Detection>) -> Vec<DetectionForecast> {
         dets.truncate(MAX_ACTORS);
         if dets.is_empty() {
             return Vec::new();
         }
         let boxes: Vec<BevBox> = dets.iter().map(|d| d.bbox).collect();
-        let states = self.second.forward(out.features, &boxes);
+        let states = self.second.forward(features, &boxes);
         let values: Vec<f32> = states.into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
         let steps = cfg.future_steps;
         dets.into_iter()
