@@ -15,7 +15,6 @@ use crate::transform::STATE_DIM;
 /// Most actors the second stage takes per sample (the dense masked max is `n^2`).
 pub const MAX_ACTORS: usize = 100;
 
-
 /// One sample's input tensors, sensor_sim's layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampleInput {
