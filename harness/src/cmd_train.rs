@@ -553,7 +553,12 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         }
         eprintln!("train: resuming {} at iteration {}{}", a.out.display(), t.iteration, if t.fresh_optimizer { " with a fresh Adam state (the checkpoint holds weights only)" } else { "" });
         let mut t = t;
-        for sha in &extra_shas {
+        // Provenance: every manifest this checkpoint has trained on is in state.json. A resume on another
+        // `--data` than the first records that set's manifest beside the extra sets'.
+        for sha in std::iter::once(&manifest_sha).chain(&extra_shas) {
+            if *sha == t.state.data_manifest_sha256 {
+                continue;
+            }
             if !t.state.extra_data_manifest_sha256.contains(sha) {
                 t.state.extra_data_manifest_sha256.push(sha.clone());
             }
