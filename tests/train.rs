@@ -71,6 +71,25 @@ fn the_model_overfits_two_recorded_frames() {
     for f in ["config.json", "model.bpk", "optimizer.bpk", "state.json", "loss_curve.png", "grid.json"] {
         assert!(model.join(f).is_file(), "{f} missing");
     }
+    // `harness add-rays`: the same model reading the sensor-ray channels with zero weights scores the same
+    // report, and `train --resume` fine-tunes it from the iteration it had.
+    let rays = dir.join("rays");
+    ok(harness(&["add-rays", "--checkpoint", model.to_str().expect("utf-8"), "--out", rays.to_str().expect("utf-8")]), "add-rays");
+    let rays_cfg: serde_json::Value = serde_json::from_slice(&fs::read(rays.join("config.json")).expect("config.json")).expect("config JSON");
+    assert_eq!(rays_cfg["sensor_rays"], serde_json::Value::Bool(true), "{rays_cfg}");
+    let val_rays = dir.join("val_rays");
+    ok(harness(&["validate", "--checkpoint", rays.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--out", val_rays.to_str().expect("utf-8")]), "validate the widened model");
+    let scored_rays: serde_json::Value = serde_json::from_slice(&fs::read(val_rays.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");
+    assert_eq!(scored_rays, scored, "zero ray weights changed the report");
+    let twice = harness(&["add-rays", "--checkpoint", rays.to_str().expect("utf-8"), "--out", dir.join("rays2").to_str().expect("utf-8")]);
+    assert!(!twice.status.success() && String::from_utf8_lossy(&twice.stderr).contains("already reads"), "{}", String::from_utf8_lossy(&twice.stderr));
+    assert!(!dir.join("rays2").exists(), "a refused add-rays wrote its folder");
+    let mut args = vec!["train", "--data", set.to_str().expect("utf-8"), "--preset", "cpu", "--batch-size", "1", "--out", rays.to_str().expect("utf-8")];
+    args.extend(["--iterations", "160", "--only", only.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--schedule", "100000,200000", "--val-every", "0", "--resume"]);
+    ok(harness(&args), "train --resume the widened model");
+    let state: serde_json::Value = serde_json::from_slice(&fs::read(rays.join("state.json")).expect("state.json")).expect("state JSON");
+    assert_eq!(state["iteration"].as_u64(), Some(160), "{state}");
+    assert!(state["command"].as_str().expect("command").lines().any(|l| l.starts_with("harness add-rays")), "add-rays recorded: {state}");
     // A truncated checkpoint is refused in words by the loop.
     let weights = model.join("model.bpk");
     let bytes = fs::read(&weights).expect("weights");

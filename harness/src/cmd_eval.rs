@@ -23,7 +23,7 @@ pub struct EvalArgs {
     /// Where to write metrics.json (default: beside the frames file).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Write metrics.json only: no plots, no `forecast_by_speed.json`.
+    /// Write metrics.json only: no plots, no `forecast_by_speed.json`, no `box_errors.json`.
     #[arg(long)]
     no_plots: bool,
 }
@@ -40,6 +40,7 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     let (frames, report) = eval_to(&a.frames, a.recall, &out, !a.no_plots)?;
     if !a.no_plots {
         println!("{}", write_by_speed(&frames, &report, folder_of(&out))?);
+        println!("{}", crate::cmd_train::write_box_errors(&frames, &report, folder_of(&out))?);
     }
     Ok(())
 }

@@ -186,10 +186,7 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     let buckets = metrics::detection_by_points(&frames, &metrics::POINTS_BUCKETS);
     spagnn::checkpoint::write_atomic(&a.out.join("detection_by_points.json"), &crate::results::to_json(&buckets)?)?;
     println!("{}", points_table(&buckets));
-    // Box errors of the actors found by the detections the operating point keeps (and by those scoring >= 0.5).
-    let errors: Vec<metrics::BoxErrors> = [report.operating_point.score_threshold, 0.5].iter().map(|&s| metrics::box_errors(&frames, s)).collect();
-    spagnn::checkpoint::write_atomic(&a.out.join("box_errors.json"), &crate::results::to_json(&errors)?)?;
-    println!("{}", box_errors_table(&errors));
+    println!("{}", write_box_errors(&frames, &report, &a.out)?);
     println!("{}", crate::cmd_eval::write_by_speed(&frames, &report, &a.out)?);
     let by_sequence = detection_by_sequence(&scored);
     spagnn::checkpoint::write_atomic(&a.out.join("detection_by_sequence.json"), &crate::results::to_json(&by_sequence)?)?;
@@ -243,6 +240,32 @@ pub fn average(a: &AverageArgs) -> Result<()> {
     Ok(())
 }
 
+/// `harness add-rays`: a checkpoint that also reads the sensor-ray channels.
+#[derive(Args)]
+pub struct AddRaysArgs {
+    /// The checkpoint folder to start from (sensor rays off).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Output folder (new): config.json with `"sensor_rays": true`, model.bpk, state.json (the checkpoint's, with
+    /// this command added), grid.json, loss_curve.png; no optimizer state.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `harness add-rays`: the checkpoint with the LiDAR stem widened by the three sensor-ray channels, their weights
+/// zero, so that it detects and forecasts exactly as before; `train --resume` on the new folder fine-tunes it.
+pub fn add_rays(a: &AddRaysArgs) -> Result<()> {
+    let command = command_line();
+    let device = spagnn::Device::flex();
+    let state = spagnn::checkpoint::add_sensor_rays(&a.checkpoint, &a.out, &device, &command).context("adding the sensor-ray channels")?;
+    if let Ok(grid) = std::fs::read(a.checkpoint.join("grid.json")) {
+        spagnn::checkpoint::write_atomic(&a.out.join("grid.json"), &grid)?;
+    }
+    loss_curve(&state.history, &a.out.join("loss_curve.png"))?;
+    eprintln!("add-rays: {} -> {} (iteration {}, weights sha256 {}): the LiDAR stem reads 3 more channels, with zero weights", a.checkpoint.display(), a.out.display(), state.iteration, &state.model_sha256[..12]);
+    Ok(())
+}
+
 /// This process's command line as `state.json` records it (`harness ...`).
 fn command_line() -> String {
     std::iter::once("harness".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ")
@@ -258,6 +281,31 @@ fn points_table(buckets: &[metrics::PointsBucket]) -> String {
             None => format!("{}+", b.points_from),
         };
         t.push_str(&format!("| {range} | {} | {} | {} | {} |\n", b.num_gt, cell(b.ap_0_5), cell(b.ap_0_7), cell(b.max_recall_0_5)));
+    }
+    t
+}
+
+/// Writes `box_errors.json` into `dir`: the box errors of the actors found by the detections `report`'s operating
+/// point keeps, and by those scoring >= 0.5 ([`metrics::box_errors`]). Returns its two tables in Markdown: the
+/// errors, and the well-seen actors by motion at score >= 0.5.
+pub fn write_box_errors(frames: &[metrics::FrameRecord], report: &metrics::MetricsReport, dir: &Path) -> Result<String> {
+    let errors: Vec<metrics::BoxErrors> = [report.operating_point.score_threshold, 0.5].iter().map(|&s| metrics::box_errors(frames, s)).collect();
+    let path = dir.join("box_errors.json");
+    spagnn::checkpoint::write_atomic(&path, &crate::results::to_json(&errors)?)?;
+    eprintln!("wrote {}", path.display());
+    Ok(format!("{}\n{}", box_errors_table(&errors), motion_table(&errors[1])))
+}
+
+/// [`metrics::BoxErrors::by_motion`] as a Markdown table.
+fn motion_table(e: &metrics::BoxErrors) -> String {
+    let mut t = format!(
+        "| actors with >= {} points, by motion (score >= {:.2}) | heading vs line of sight | overlapped | longitudinal error mean / p10 / median / p90 (m) | IoU >= 0.5 | IoU >= 0.7 |\n|---|---|---|---|---|---|\n",
+        metrics::MOTION_MIN_POINTS,
+        e.score_threshold
+    );
+    for g in &e.by_motion {
+        let lon = g.longitudinal_m.map(|l| format!("{:+.2} / {:+.2} / {:+.2} / {:+.2}", l.mean, l.p10, l.median, l.p90)).unwrap_or_else(|| "-".into());
+        t.push_str(&format!("| {} | {} | {} | {lon} | {:.3} | {:.3} |\n", g.motion, g.sight, g.actors, g.iou_0_5, g.iou_0_7));
     }
     t
 }

@@ -63,6 +63,8 @@ enum Command {
     Validate(cmd_train::ValidateArgs),
     /// Average the weights of checkpoints along one run (Polyak averaging) into a new checkpoint.
     Average(cmd_train::AverageArgs),
+    /// A copy of a checkpoint whose LiDAR stream also reads the sensor-ray channels (zero weights), to fine-tune.
+    AddRays(cmd_train::AddRaysArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Differences between runs over the same frames (L2, collisions) with paired block-bootstrap intervals.
@@ -85,6 +87,7 @@ fn main() -> ExitCode {
         Command::Train(a) => cmd_train::train(&a),
         Command::Validate(a) => cmd_train::validate_checkpoint(&a),
         Command::Average(a) => cmd_train::average(&a),
+        Command::AddRays(a) => cmd_train::add_rays(&a),
         Command::Sweep(a) => cmd_sweep::sweep(&a),
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),

@@ -11,6 +11,15 @@
 //!
 //! An actor is *oblique* when its heading in the ego's frame is more than 10 degrees from both axes: the BEV grid
 //! is axis-aligned with the ego, and most roads of a scenario run along or across it.
+//!
+//! [`BoxErrors::by_motion`] splits the well-seen actors (at least [`MOTION_MIN_POINTS`] LiDAR returns, seen in
+//! the previous frame too) by how they move: `stat` (under 0.5 m/s between the previous frame and this one),
+//! `slow` (under 5 m/s) or `fast`, and by their heading against the line of sight from the ego: `toward` it,
+//! `away` from it, or `cross` (|cos| <= 0.5). Each group counts the actors that some detection overlaps (best IoU
+//! >= 0.1, so that badly placed boxes are in, not only the found ones) and gives their signed longitudinal
+//! error (+: ahead along the actor's heading) and the shares reaching IoU 0.5 and 0.7. The LiDAR's rolling
+//! shutter puts a moving actor's returns behind its box at the frame time, so the detector has to read the
+//! speed to place the box; a standing car placed as if it moved shows up as a positive tail in `stat`.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -21,6 +30,50 @@ use crate::records::FrameRecord;
 
 /// Headings within this of an axis of the ego's frame count as axis-aligned.
 pub const OBLIQUE_DEG: f64 = 10.0;
+/// LiDAR returns an actor needs to join [`BoxErrors::by_motion`].
+pub const MOTION_MIN_POINTS: u32 = 100;
+
+/// Signed quantiles of one error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SignedSpread {
+    /// Mean.
+    pub mean: f64,
+    /// 10th percentile (nearest rank).
+    pub p10: f64,
+    /// Median.
+    pub median: f64,
+    /// 90th percentile.
+    pub p90: f64,
+}
+
+impl SignedSpread {
+    fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+        Some(Self { mean: values.iter().sum::<f64>() / values.len() as f64, p10: rank(0.1), median: rank(0.5), p90: rank(0.9) })
+    }
+}
+
+/// One group of [`BoxErrors::by_motion`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MotionGroup {
+    /// `stat`, `slow` or `fast`.
+    pub motion: &'static str,
+    /// `toward`, `away` or `cross`.
+    pub sight: &'static str,
+    /// Well-seen actors of the group that a detection overlaps (best IoU >= 0.1).
+    pub actors: usize,
+    /// Their best detection's longitudinal centre error, metres, signed.
+    pub longitudinal_m: Option<SignedSpread>,
+    /// Share whose best detection reaches IoU 0.5.
+    pub iou_0_5: f64,
+    /// ... IoU 0.7.
+    pub iou_0_7: f64,
+}
 
 /// Median, 90th percentile and mean of the absolute values of one error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -89,6 +142,22 @@ pub struct BoxErrors {
     pub axis_aligned: Option<AtIou07>,
     /// ... over the oblique ones.
     pub oblique: Option<AtIou07>,
+    /// The well-seen actors by motion and heading against the line of sight (module docs), groups in the order
+    /// stat, slow, fast and toward, cross, away; empty groups left out.
+    pub by_motion: Vec<MotionGroup>,
+}
+
+const MOTIONS: [&str; 3] = ["stat", "slow", "fast"];
+const SIGHTS: [&str; 3] = ["toward", "cross", "away"];
+
+/// The motion group of an actor at `now` that was at `before` `dt` seconds earlier, seen from `ego`.
+fn motion_group(now: &OrientedBox, before: &OrientedBox, dt: f64, ego: (f64, f64)) -> (usize, usize) {
+    let speed = (now.x - before.x).hypot(now.y - before.y) / dt;
+    let motion = if speed < 0.5 { 0 } else if speed < 5.0 { 1 } else { 2 };
+    let (rx, ry) = (now.x - ego.0, now.y - ego.1);
+    let radial = (now.heading.cos() * rx + now.heading.sin() * ry) / rx.hypot(ry).max(1e-6);
+    let sight = if radial < -0.5 { 0 } else if radial <= 0.5 { 1 } else { 2 };
+    (motion, sight)
 }
 
 /// `a` wrapped to (-pi/2, pi/2] (a heading modulo a half turn).
@@ -120,8 +189,12 @@ pub fn box_errors(frames: &[FrameRecord], score_threshold: f64) -> BoxErrors {
     let (mut lon, mut lat, mut len, mut wid, mut head) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut found: Vec<Found> = Vec::new();
     let (mut num_gt, mut flipped) = (0usize, 0usize);
-    for f in frames {
+    // Per motion group: (longitudinal errors, IoUs) of the overlapped well-seen actors.
+    let mut groups: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); MOTIONS.len() * SIGHTS.len()];
+    for (k, f) in frames.iter().enumerate() {
         let dets: Vec<OrientedBox> = f.detections.iter().filter(|d| d.score >= score_threshold).map(|d| d.bbox.to_oriented_box()).collect();
+        // The frame before, when it is the previous step of the same run (one frame index earlier).
+        let prev = k.checked_sub(1).map(|j| &frames[j]).filter(|p| p.frame + 1 == f.frame && f.t > p.t);
         for a in f.actors.iter().filter(|a| a.is_evaluated()) {
             num_gt += 1;
             let g = a.bbox.to_oriented_box();
@@ -129,8 +202,17 @@ pub fn box_errors(frames: &[FrameRecord], score_threshold: f64) -> BoxErrors {
                 Some((b, _)) if b >= iou => acc,
                 _ => Some((iou, d)),
             });
-            let Some((iou, d)) = best.filter(|(iou, _)| *iou >= 0.5) else { continue };
             let (c, s) = (g.heading.cos(), g.heading.sin());
+            if let (Some(p), Some((iou, d))) = (prev, best.filter(|(iou, _)| *iou >= 0.1))
+                && a.points >= MOTION_MIN_POINTS
+                && let Some(before) = p.actors.iter().find(|b| b.id == a.id)
+            {
+                let (m, v) = motion_group(&g, &before.bbox.to_oriented_box(), f.t - p.t, (f.ego.x, f.ego.y));
+                let group = &mut groups[m * SIGHTS.len() + v];
+                group.0.push((d.x - g.x) * c + (d.y - g.y) * s);
+                group.1.push(iou);
+            }
+            let Some((iou, d)) = best.filter(|(iou, _)| *iou >= 0.5) else { continue };
             let (dx, dy) = (d.x - g.x, d.y - g.y);
             let along = dx * c + dy * s;
             lon.push(along);
@@ -166,6 +248,15 @@ pub fn box_errors(frames: &[FrameRecord], score_threshold: f64) -> BoxErrors {
         all: shares(&all),
         axis_aligned: shares(&axis),
         oblique: shares(&obl),
+        by_motion: groups
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| !g.1.is_empty())
+            .map(|(i, (lon, iou))| {
+                let share = |t: f64| iou.iter().filter(|v| **v >= t).count() as f64 / iou.len() as f64;
+                MotionGroup { motion: MOTIONS[i / SIGHTS.len()], sight: SIGHTS[i % SIGHTS.len()], actors: lon.len(), longitudinal_m: SignedSpread::of(lon), iou_0_5: share(0.5), iou_0_7: share(0.7) }
+            })
+            .collect(),
     }
 }
 
@@ -221,6 +312,32 @@ mod tests {
         assert_eq!((e.oblique.unwrap().found, e.axis_aligned), (1, None));
         let none = box_errors(&[], 0.5);
         assert_eq!((none.found, none.longitudinal_m, none.all), (0, None, None));
+    }
+
+    #[test]
+    fn well_seen_actors_are_split_by_motion_and_sight() {
+        // The ego at (0, -50) heading east. A car standing at (10, -50) heading west (toward the ego), its box
+        // put 1 m toward the ego (ahead along its heading: IoU 3/5 = 0.6); a car at (20, -50) driving east at
+        // 10 m/s, away from the ego, found exactly; a sparse one (50 points) and one new in frame 1 left out.
+        let west = |x: f64| BoxRecord { heading: PI, ..car(x, -50.0) };
+        let f0 = frame(0, vec![actor("stand", west(10.0), 300), actor("drive", car(19.0, -50.0), 300), actor("sparse", car(0.0, -30.0), 50)], vec![]);
+        let f1 = frame(
+            1,
+            vec![actor("stand", west(10.0), 300), actor("drive", car(20.0, -50.0), 300), actor("sparse", car(0.0, -30.0), 50), actor("new", car(0.0, -70.0), 500)],
+            vec![det(0.9, west(9.0)), det(0.9, car(20.0, -50.0)), det(0.9, car(0.0, -30.0)), det(0.9, car(0.0, -70.0))],
+        );
+        let e = box_errors(&[f0.clone(), f1.clone()], 0.3);
+        let g: Vec<(&str, &str, usize)> = e.by_motion.iter().map(|g| (g.motion, g.sight, g.actors)).collect();
+        assert_eq!(g, vec![("stat", "toward", 1), ("fast", "away", 1)]);
+        let stand = &e.by_motion[0];
+        let lon = stand.longitudinal_m.unwrap();
+        assert!((lon.mean - 1.0).abs() < 1e-9 && (lon.p90 - 1.0).abs() < 1e-9, "{lon:?}");
+        assert_eq!((stand.iou_0_5, stand.iou_0_7), (1.0, 0.0));
+        assert_eq!((e.by_motion[1].iou_0_5, e.by_motion[1].iou_0_7), (1.0, 1.0));
+        // Frame 1 without frame 0 before it (another run's frame 0, or a gap): no motion, no groups.
+        assert!(box_errors(&[f1.clone()], 0.3).by_motion.is_empty());
+        let gap = FrameRecord { frame: 5, t: 0.5, ..f1 };
+        assert!(box_errors(&[f0, gap], 0.3).by_motion.is_empty());
     }
 
     #[test]

@@ -27,7 +27,7 @@ mod report;
 mod validate;
 
 pub use bessel::{i1_over_i0, log_i0, log_i0e};
-pub use box_errors::{AtIou07, BoxErrors, OBLIQUE_DEG, Spread, box_errors, is_oblique};
+pub use box_errors::{AtIou07, BoxErrors, MOTION_MIN_POINTS, MotionGroup, OBLIQUE_DEG, SignedSpread, Spread, box_errors, is_oblique};
 pub use by_points::{POINTS_BUCKETS, PointsBucket, SubsetDetection, detection_by_points, detection_where};
 pub use by_speed::{CV_LAG_S, ForecastBySpeed, SPEED_BUCKETS_MPS, SpeedBucket, forecast_by_speed};
 pub use collision::{

@@ -17,9 +17,9 @@ use burn::nn::{GroupNorm, GroupNormConfig, PaddingConfig2d};
 use burn::tensor::activation::relu;
 use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Tensor, TensorData};
 
-use crate::config::{SpagnnConfig, StreamConfig};
+use crate::config::{InputConfig, SENSOR_RAY_CHANNELS, SpagnnConfig, StreamConfig, sensor_ray_channels};
 
 /// GroupNorm groups for `channels`: 32 (Wu and He's default) or fewer so that each group has >= 4 channels.
 pub fn groups_for(channels: usize) -> usize {
@@ -160,12 +160,15 @@ pub struct Backbone {
     header: Vec<ConvGn>,
     cls: Conv2d,
     reg: Conv2d,
+    /// The grid whose sensor-ray channels join the LiDAR input (`SpagnnConfig::sensor_rays`), else `None`.
+    #[module(skip)]
+    rays: Option<InputConfig>,
 }
 
 impl Backbone {
     /// The backbone of `cfg`.
     pub fn new(cfg: &SpagnnConfig, device: &Device) -> Self {
-        let lidar = Stream::new(cfg.input.lidar_channels, &cfg.lidar_stream, cfg.stem_stride, device);
+        let lidar = Stream::new(cfg.lidar_stem_channels(), &cfg.lidar_stream, cfg.stem_stride, device);
         let map = Stream::new(cfg.input.map_channels.max(1), &cfg.map_stream, cfg.stem_stride, device);
         let mut c = Stream::out_channels(&cfg.lidar_stream) + Stream::out_channels(&cfg.map_stream);
         let mut header = Vec::new();
@@ -175,11 +178,25 @@ impl Backbone {
         }
         let cls = conv(c, 1, 1, 1, true, device);
         let reg = conv(c, 6, 1, 1, true, device);
-        Self { lidar, map, header, cls, reg }
+        Self { lidar, map, header, cls, reg, rays: cfg.sensor_rays.then(|| cfg.input.clone()) }
     }
 
-    /// - `lidar`: `[b, lidar_channels, ny, nx]`; `map`: `[b, map_channels, ny, nx]` (values 0..1).
+    /// - `lidar`: `[b, lidar_channels, ny, nx]`; `map`: `[b, map_channels, ny, nx]` (values 0..1). With
+    ///   sensor rays on, their three channels are appended to `lidar` here.
     pub fn forward(&self, lidar: Tensor<4>, map: Tensor<4>) -> HeaderOutput {
+        let lidar = match &self.rays {
+            None => lidar,
+            Some(input) => {
+                let [b, _, h, w] = lidar.dims();
+                let one = sensor_ray_channels(input);
+                let mut all = Vec::with_capacity(b * one.len());
+                for _ in 0..b {
+                    all.extend_from_slice(&one);
+                }
+                let rays = Tensor::<4>::from_data(TensorData::new(all, [b, SENSOR_RAY_CHANNELS, h, w]), &lidar.device());
+                Tensor::cat(vec![lidar, rays], 1)
+            }
+        };
         let mut x = Tensor::cat(vec![self.lidar.forward(lidar), self.map.forward(map)], 1);
         for c in &self.header {
             x = c.forward(x);

@@ -313,3 +313,112 @@ pub fn average(dirs: &[PathBuf], out: &Path, device: &Device, command: &str) -> 
     state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
     save(out, &first.config, &mean, None, &state)
 }
+
+/// `model` (of `config`, sensor rays off) as a model of the same configuration with sensor rays on: every
+/// parameter as it was, the LiDAR stem's kernel widened by the ray channels with zero weights, so that the new
+/// model's outputs equal the old one's until training moves them. Errors when the rays are already on.
+pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, device: &Device) -> Result<(SpagnnConfig, Spagnn), String> {
+    if config.sensor_rays {
+        return Err("the model already reads the sensor-ray channels".into());
+    }
+    let wide_cfg = SpagnnConfig { sensor_rays: true, ..config.clone() };
+    let wide = Spagnn::new(&wide_cfg, device);
+    let mut old = Collect(Vec::new());
+    model.visit(&mut old);
+    let mut new = Collect(Vec::new());
+    wide.visit(&mut new);
+    if old.0.len() != new.0.len() {
+        return Err(format!("{} parameters, the widened model has {}", old.0.len(), new.0.len()));
+    }
+    let (cin, extra) = (config.input.lidar_channels, crate::config::SENSOR_RAY_CHANNELS);
+    let mut widened = 0;
+    let mut values = Vec::with_capacity(old.0.len());
+    for ((old_shape, old_values), (new_shape, _)) in old.0.into_iter().zip(&new.0) {
+        if &old_shape == new_shape {
+            values.push(old_values);
+        } else if let ([o, c, kh, kw], [o2, c2, kh2, kw2]) = (old_shape.as_slice(), new_shape.as_slice())
+            && (o, kh, kw) == (o2, kh2, kw2)
+            && *c == cin
+            && *c2 == cin + extra
+        {
+            let k = kh * kw;
+            let mut v = vec![0.0f32; o * c2 * k];
+            for oi in 0..*o {
+                v[oi * c2 * k..oi * c2 * k + c * k].copy_from_slice(&old_values[oi * c * k..(oi + 1) * c * k]);
+            }
+            values.push(v);
+            widened += 1;
+        } else {
+            return Err(format!("a parameter of shape {old_shape:?} became {new_shape:?}: only the LiDAR stem may widen"));
+        }
+    }
+    if widened != 1 {
+        return Err(format!("{widened} kernels widened, expected the LiDAR stem's alone"));
+    }
+    Ok((wide_cfg.clone(), wide.map(&mut Replace(values.into_iter()))))
+}
+
+/// `harness add-rays`: the checkpoint in `dir` with sensor rays on ([`with_sensor_rays`]) written into `out`, a
+/// new folder, with `dir`'s state (iteration, history, data hashes) and `command` added; no optimizer state, so
+/// `train --resume` continues from it with a fresh Adam state.
+pub fn add_sensor_rays(dir: &Path, out: &Path, device: &Device, command: &str) -> Result<TrainState, CheckpointError> {
+    if out.join(STATE_FILE).exists() {
+        return Err(invalid(out, "already holds a checkpoint: choose another output folder"));
+    }
+    let loaded = load(dir, device, false)?;
+    let (cfg, model) = with_sensor_rays(&loaded.config, &loaded.model, device).map_err(|e| invalid(&dir.join(CONFIG_FILE), e))?;
+    let mut state = loaded.state.clone();
+    state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
+    save(out, &cfg, &model, None, &state)
+}
+
+#[cfg(test)]
+mod ray_tests {
+    use super::*;
+    use crate::config::{InputConfig, sensor_ray_channels};
+
+    fn input() -> InputConfig {
+        InputConfig { lidar_channels: 4, map_channels: 2, nx: 40, ny: 24, x_min_m: -8.0, y_min_m: -4.8, voxel_m: 0.4 }
+    }
+
+    #[test]
+    fn ray_channels_closed_form() {
+        let i = input();
+        let r = sensor_ray_channels(&i);
+        let plane = i.nx * i.ny;
+        assert_eq!(r.len(), 3 * plane);
+        // Cell (ix 39, iy 12): centre (7.8, 0.2).
+        let k = 12 * i.nx + 39;
+        let (x, y) = (7.8f64, 0.2f64);
+        let range = x.hypot(y);
+        let r_max = 7.8f64.hypot(4.6);
+        assert!((f64::from(r[k]) - x / range).abs() < 1e-6);
+        assert!((f64::from(r[plane + k]) - y / range).abs() < 1e-6);
+        assert!((f64::from(r[2 * plane + k]) - range / r_max).abs() < 1e-6);
+        // Cell (0, 0): centre (-7.8, -4.6), the farthest.
+        assert!((r[2 * plane] - 1.0).abs() < 1e-6);
+        assert!((f64::from(r[0]) + 7.8 / r_max).abs() < 1e-6);
+    }
+
+    #[test]
+    fn widening_keeps_the_outputs_and_refuses_twice() {
+        let device = Device::flex();
+        let cfg = SpagnnConfig::tiny(input());
+        let model = Spagnn::new(&cfg, &device);
+        let (wide_cfg, wide) = with_sensor_rays(&cfg, &model, &device).unwrap();
+        assert!(wide_cfg.sensor_rays && !cfg.sensor_rays);
+        let plane = 24 * 40;
+        let lidar: Vec<f32> = (0..4 * plane).map(|k| ((k * 7919) % 13 == 0) as u8 as f32).collect();
+        let map: Vec<f32> = (0..2 * plane).map(|k| ((k * 31) % 5) as f32 / 4.0).collect();
+        let run = |m: &Spagnn| {
+            let l = Tensor::<4>::from_data(TensorData::new(lidar.clone(), [1, 4, 24, 40]), &device);
+            let mp = Tensor::<4>::from_data(TensorData::new(map.clone(), [1, 2, 24, 40]), &device);
+            let out = m.header(l, mp);
+            (out.logits.into_data().to_vec::<f32>().unwrap(), out.boxes.into_data().to_vec::<f32>().unwrap())
+        };
+        // The widened stem reads 4 + 3 channels (a stem of 4 would fail on the appended rays), with zero weights
+        // on the rays: the same outputs, bit for bit.
+        assert_eq!(run(&model), run(&wide));
+        assert!(with_sensor_rays(&wide_cfg, &wide, &device).unwrap_err().contains("already"));
+    }
+}

@@ -11,6 +11,38 @@ use serde::{Deserialize, Serialize};
 pub const FUTURE_STEPS: usize = 30;
 /// Seconds between forecast steps.
 pub const STEP_S: f32 = 0.1;
+/// Sensor-ray channels ([`sensor_ray_channels`]).
+pub const SENSOR_RAY_CHANNELS: usize = 3;
+
+/// The sensor-ray channels of `input`'s grid, `[3, ny, nx]` flattened: for each cell centre `(x, y)` of the
+/// LiDAR frame (the sensor at the origin), `x / r`, `y / r` (the ray's unit direction; 0 at the origin) and
+/// `r / r_max`, with `r` the centre's range and `r_max` the farthest centre's. Constant for a grid: rotating a
+/// scene about the LiDAR (`--turn-deg`, test-time turns) leaves them as they are.
+pub fn sensor_ray_channels(input: &InputConfig) -> Vec<f32> {
+    let (nx, ny, plane) = (input.nx, input.ny, input.nx * input.ny);
+    let centre = |i: usize, min: f32| f64::from(min) + (i as f64 + 0.5) * f64::from(input.voxel_m);
+    let mut out = vec![0.0f32; SENSOR_RAY_CHANNELS * plane];
+    let mut r_max = 0.0f64;
+    for iy in 0..ny {
+        for ix in 0..nx {
+            r_max = r_max.max(centre(ix, input.x_min_m).hypot(centre(iy, input.y_min_m)));
+        }
+    }
+    for iy in 0..ny {
+        let y = centre(iy, input.y_min_m);
+        for ix in 0..nx {
+            let x = centre(ix, input.x_min_m);
+            let r = x.hypot(y);
+            let k = iy * nx + ix;
+            if r > 1e-9 {
+                out[k] = (x / r) as f32;
+                out[plane + k] = (y / r) as f32;
+                out[2 * plane + k] = (r / r_max) as f32;
+            }
+        }
+    }
+    out
+}
 
 /// The second stage, as in the paper's Table III (ablation study).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -203,6 +235,12 @@ pub struct SpagnnConfig {
     pub variant: Variant,
     /// The BEV input.
     pub input: InputConfig,
+    /// Whether the LiDAR stream also reads the three sensor-ray channels ([`sensor_ray_channels`]): each cell's
+    /// unit direction from the LiDAR and its range, fixed maps of the grid that the backbone appends to the
+    /// occupancy itself. Not in the paper (absent from `config.json`: off). A convolution is blind to where the
+    /// sensor is, so a car seen only by its near face is ambiguous: the rays say which side faces the sensor.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub sensor_rays: bool,
     /// LiDAR stream (the paper: layers 2, 2, 3, 6; filters 32, 64, 128, 256; strides 1, 2, 2, 2).
     pub lidar_stream: StreamConfig,
     /// Map stream (the paper: layers 2, 2, 3, 3; filters 16, 32, 64, 128; strides 1, 2, 2, 2).
@@ -259,6 +297,7 @@ impl SpagnnConfig {
             preset: "paper".into(),
             variant: Variant::Spagnn,
             input,
+            sensor_rays: false,
             lidar_stream: StreamConfig { layers: [2, 2, 3, 6], widths: [32, 64, 128, 256], strides: [1, 2, 2, 2] },
             map_stream: StreamConfig { layers: [2, 2, 3, 3], widths: [16, 32, 64, 128], strides: [1, 2, 2, 2] },
             stem_stride: 2,
@@ -406,6 +445,11 @@ impl SpagnnConfig {
             )));
         }
         Ok(())
+    }
+
+    /// Input channels of the LiDAR stream's stem: the occupancy, plus the sensor-ray channels when on.
+    pub fn lidar_stem_channels(&self) -> usize {
+        self.input.lidar_channels + if self.sensor_rays { SENSOR_RAY_CHANNELS } else { 0 }
     }
 
     /// Learning rate: `base_lr x batch_size` (the paper's rule).

@@ -91,6 +91,8 @@ impl Trainer {
         }
         // The detector is the checkpoint's, so its decoding (anchors, top-k, NMS, voting, threshold) comes too.
         t.config.detect = loaded.config.detect.clone();
+        // So does its input: the backbone reads the sensor-ray channels when the checkpoint's did.
+        t.config.sensor_rays = loaded.config.sensor_rays;
         let model = t.model.with_backbone_of(&loaded.model);
         t.model = if t.config.train.freeze_backbone { model.freeze_backbone() } else { model };
         Ok(t)
