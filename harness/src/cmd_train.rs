@@ -250,6 +250,10 @@ pub struct AddRaysArgs {
     /// this command added), grid.json, loss_curve.png; no optimizer state.
     #[arg(long)]
     out: PathBuf,
+    /// Scale of the ray channels (`sensor_ray_gain`, in (0, 1000]): a gain g acts as a g-times higher learning
+    /// rate on their new weights alone, for a fine-tune at a low rate.
+    #[arg(long, default_value_t = 1.0)]
+    gain: f32,
 }
 
 /// `harness add-rays`: the checkpoint with the LiDAR stem widened by the three sensor-ray channels, their weights
@@ -257,7 +261,7 @@ pub struct AddRaysArgs {
 pub fn add_rays(a: &AddRaysArgs) -> Result<()> {
     let command = command_line();
     let device = spagnn::Device::flex();
-    let state = spagnn::checkpoint::add_sensor_rays(&a.checkpoint, &a.out, &device, &command).context("adding the sensor-ray channels")?;
+    let state = spagnn::checkpoint::add_sensor_rays(&a.checkpoint, &a.out, a.gain, &device, &command).context("adding the sensor-ray channels")?;
     if let Ok(grid) = std::fs::read(a.checkpoint.join("grid.json")) {
         spagnn::checkpoint::write_atomic(&a.out.join("grid.json"), &grid)?;
     }

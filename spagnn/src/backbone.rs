@@ -160,9 +160,10 @@ pub struct Backbone {
     header: Vec<ConvGn>,
     cls: Conv2d,
     reg: Conv2d,
-    /// The grid whose sensor-ray channels join the LiDAR input (`SpagnnConfig::sensor_rays`), else `None`.
+    /// The grid whose sensor-ray channels join the LiDAR input and their gain (`SpagnnConfig::sensor_rays`),
+    /// else `None`.
     #[module(skip)]
-    rays: Option<InputConfig>,
+    rays: Option<(InputConfig, f32)>,
 }
 
 impl Backbone {
@@ -178,7 +179,7 @@ impl Backbone {
         }
         let cls = conv(c, 1, 1, 1, true, device);
         let reg = conv(c, 6, 1, 1, true, device);
-        Self { lidar, map, header, cls, reg, rays: cfg.sensor_rays.then(|| cfg.input.clone()) }
+        Self { lidar, map, header, cls, reg, rays: cfg.sensor_rays.then(|| (cfg.input.clone(), cfg.sensor_ray_gain)) }
     }
 
     /// - `lidar`: `[b, lidar_channels, ny, nx]`; `map`: `[b, map_channels, ny, nx]` (values 0..1). With
@@ -186,9 +187,9 @@ impl Backbone {
     pub fn forward(&self, lidar: Tensor<4>, map: Tensor<4>) -> HeaderOutput {
         let lidar = match &self.rays {
             None => lidar,
-            Some(input) => {
+            Some((input, gain)) => {
                 let [b, _, h, w] = lidar.dims();
-                let one = sensor_ray_channels(input);
+                let one = sensor_ray_channels(input, *gain);
                 let mut all = Vec::with_capacity(b * one.len());
                 for _ in 0..b {
                     all.extend_from_slice(&one);

@@ -317,11 +317,12 @@ pub fn average(dirs: &[PathBuf], out: &Path, device: &Device, command: &str) -> 
 /// `model` (of `config`, sensor rays off) as a model of the same configuration with sensor rays on: every
 /// parameter as it was, the LiDAR stem's kernel widened by the ray channels with zero weights, so that the new
 /// model's outputs equal the old one's until training moves them. Errors when the rays are already on.
-pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, device: &Device) -> Result<(SpagnnConfig, Spagnn), String> {
+pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, gain: f32, device: &Device) -> Result<(SpagnnConfig, Spagnn), String> {
     if config.sensor_rays {
         return Err("the model already reads the sensor-ray channels".into());
     }
-    let wide_cfg = SpagnnConfig { sensor_rays: true, ..config.clone() };
+    let wide_cfg = SpagnnConfig { sensor_rays: true, sensor_ray_gain: gain, ..config.clone() };
+    wide_cfg.validate().map_err(|e| e.to_string())?;
     let wide = Spagnn::new(&wide_cfg, device);
     let mut old = Collect(Vec::new());
     model.visit(&mut old);
@@ -361,12 +362,12 @@ pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, device: &Device) 
 /// `harness add-rays`: the checkpoint in `dir` with sensor rays on ([`with_sensor_rays`]) written into `out`, a
 /// new folder, with `dir`'s state (iteration, history, data hashes) and `command` added; no optimizer state, so
 /// `train --resume` continues from it with a fresh Adam state.
-pub fn add_sensor_rays(dir: &Path, out: &Path, device: &Device, command: &str) -> Result<TrainState, CheckpointError> {
+pub fn add_sensor_rays(dir: &Path, out: &Path, gain: f32, device: &Device, command: &str) -> Result<TrainState, CheckpointError> {
     if out.join(STATE_FILE).exists() {
         return Err(invalid(out, "already holds a checkpoint: choose another output folder"));
     }
     let loaded = load(dir, device, false)?;
-    let (cfg, model) = with_sensor_rays(&loaded.config, &loaded.model, device).map_err(|e| invalid(&dir.join(CONFIG_FILE), e))?;
+    let (cfg, model) = with_sensor_rays(&loaded.config, &loaded.model, gain, device).map_err(|e| invalid(&dir.join(CONFIG_FILE), e))?;
     let mut state = loaded.state.clone();
     state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
     save(out, &cfg, &model, None, &state)
@@ -384,7 +385,8 @@ mod ray_tests {
     #[test]
     fn ray_channels_closed_form() {
         let i = input();
-        let r = sensor_ray_channels(&i);
+        let r = sensor_ray_channels(&i, 1.0);
+        assert_eq!(sensor_ray_channels(&i, 30.0), r.iter().map(|v| v * 30.0).collect::<Vec<f32>>());
         let plane = i.nx * i.ny;
         assert_eq!(r.len(), 3 * plane);
         // Cell (ix 39, iy 12): centre (7.8, 0.2).
@@ -405,7 +407,7 @@ mod ray_tests {
         let device = Device::flex();
         let cfg = SpagnnConfig::tiny(input());
         let model = Spagnn::new(&cfg, &device);
-        let (wide_cfg, wide) = with_sensor_rays(&cfg, &model, &device).unwrap();
+        let (wide_cfg, wide) = with_sensor_rays(&cfg, &model, 30.0, &device).unwrap();
         assert!(wide_cfg.sensor_rays && !cfg.sensor_rays);
         let plane = 24 * 40;
         let lidar: Vec<f32> = (0..4 * plane).map(|k| ((k * 7919) % 13 == 0) as u8 as f32).collect();
@@ -419,6 +421,7 @@ mod ray_tests {
         // The widened stem reads 4 + 3 channels (a stem of 4 would fail on the appended rays), with zero weights
         // on the rays: the same outputs, bit for bit.
         assert_eq!(run(&model), run(&wide));
-        assert!(with_sensor_rays(&wide_cfg, &wide, &device).unwrap_err().contains("already"));
+        assert!(with_sensor_rays(&wide_cfg, &wide, 1.0, &device).unwrap_err().contains("already"));
+        assert!(with_sensor_rays(&cfg, &model, f32::NAN, &device).unwrap_err().contains("sensor_ray_gain"));
     }
 }

@@ -14,11 +14,19 @@ pub const STEP_S: f32 = 0.1;
 /// Sensor-ray channels ([`sensor_ray_channels`]).
 pub const SENSOR_RAY_CHANNELS: usize = 3;
 
+fn unit_gain() -> f32 {
+    1.0
+}
+
+fn is_unit_gain(g: &f32) -> bool {
+    *g == 1.0
+}
+
 /// The sensor-ray channels of `input`'s grid, `[3, ny, nx]` flattened: for each cell centre `(x, y)` of the
 /// LiDAR frame (the sensor at the origin), `x / r`, `y / r` (the ray's unit direction; 0 at the origin) and
-/// `r / r_max`, with `r` the centre's range and `r_max` the farthest centre's. Constant for a grid: rotating a
-/// scene about the LiDAR (`--turn-deg`, test-time turns) leaves them as they are.
-pub fn sensor_ray_channels(input: &InputConfig) -> Vec<f32> {
+/// `r / r_max`, with `r` the centre's range and `r_max` the farthest centre's, each times `gain`. Constant for a
+/// grid: rotating a scene about the LiDAR (`--turn-deg`, test-time turns) leaves them as they are.
+pub fn sensor_ray_channels(input: &InputConfig, gain: f32) -> Vec<f32> {
     let (nx, ny, plane) = (input.nx, input.ny, input.nx * input.ny);
     let centre = |i: usize, min: f32| f64::from(min) + (i as f64 + 0.5) * f64::from(input.voxel_m);
     let mut out = vec![0.0f32; SENSOR_RAY_CHANNELS * plane];
@@ -35,9 +43,9 @@ pub fn sensor_ray_channels(input: &InputConfig) -> Vec<f32> {
             let r = x.hypot(y);
             let k = iy * nx + ix;
             if r > 1e-9 {
-                out[k] = (x / r) as f32;
-                out[plane + k] = (y / r) as f32;
-                out[2 * plane + k] = (r / r_max) as f32;
+                out[k] = (x / r) as f32 * gain;
+                out[plane + k] = (y / r) as f32 * gain;
+                out[2 * plane + k] = (r / r_max) as f32 * gain;
             }
         }
     }
@@ -241,6 +249,11 @@ pub struct SpagnnConfig {
     /// sensor is, so a car seen only by its near face is ambiguous: the rays say which side faces the sensor.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub sensor_rays: bool,
+    /// The sensor-ray channels' scale (absent: 1). Under Adam a new input channel's weights move by about the
+    /// learning rate a step whatever its scale, so a gain g acts as a g-times higher rate on them alone: a warm
+    /// start from a checkpoint without rays, at a fine-tune's low rate, needs g >> 1 for them to be picked up.
+    #[serde(default = "unit_gain", skip_serializing_if = "is_unit_gain")]
+    pub sensor_ray_gain: f32,
     /// LiDAR stream (the paper: layers 2, 2, 3, 6; filters 32, 64, 128, 256; strides 1, 2, 2, 2).
     pub lidar_stream: StreamConfig,
     /// Map stream (the paper: layers 2, 2, 3, 3; filters 16, 32, 64, 128; strides 1, 2, 2, 2).
@@ -298,6 +311,7 @@ impl SpagnnConfig {
             variant: Variant::Spagnn,
             input,
             sensor_rays: false,
+            sensor_ray_gain: 1.0,
             lidar_stream: StreamConfig { layers: [2, 2, 3, 6], widths: [32, 64, 128, 256], strides: [1, 2, 2, 2] },
             map_stream: StreamConfig { layers: [2, 2, 3, 3], widths: [16, 32, 64, 128], strides: [1, 2, 2, 2] },
             stem_stride: 2,
@@ -373,6 +387,9 @@ impl SpagnnConfig {
             if s.layers.contains(&0) || s.widths.contains(&0) || s.strides.contains(&0) {
                 return bad(format!("{name}: layers, widths and strides must be >= 1"));
             }
+        }
+        if !(self.sensor_ray_gain.is_finite() && self.sensor_ray_gain > 0.0 && self.sensor_ray_gain <= 1000.0) {
+            return bad(format!("sensor_ray_gain {} must lie in (0, 1000]", self.sensor_ray_gain));
         }
         if self.stem_stride == 0 || self.header_width == 0 || self.header_layers == 0 {
             return bad("stem_stride, header_layers and header_width must be >= 1".into());
