@@ -53,8 +53,7 @@ impl SignedSpread {
         }
         let mut v = values.to_vec();
         v.sort_by(f64::total_cmp);
-        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
-        Some(Self { mean: values.iter().sum::<f64>() / values.len() as f64, p10: rank(0.1), median: rank(0.5), p90: rank(0.9) })
+        Some(Self { mean: values.iter().sum::<f64>() / values.len() as f64, p10: nearest_rank(&v, 0.1), median: nearest_rank(&v, 0.5), p90: nearest_rank(&v, 0.9) })
     }
 }
 
@@ -93,9 +92,13 @@ impl Spread {
         }
         let mut abs: Vec<f64> = values.iter().map(|v| v.abs()).collect();
         abs.sort_by(f64::total_cmp);
-        let rank = |q: f64| abs[((q * abs.len() as f64).ceil() as usize).clamp(1, abs.len()) - 1];
-        Some(Self { median: rank(0.5), p90: rank(0.9), mean_signed: values.iter().sum::<f64>() / values.len() as f64 })
+        Some(Self { median: nearest_rank(&abs, 0.5), p90: nearest_rank(&abs, 0.9), mean_signed: values.iter().sum::<f64>() / values.len() as f64 })
     }
+}
+
+/// The `q` quantile of non-empty sorted `v`, nearest rank.
+fn nearest_rank(v: &[f64], q: f64) -> f64 {
+    v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
 }
 
 /// Share of one group's found actors at IoU >= 0.7, as they are and with one part of the box made exact.

@@ -19,7 +19,7 @@ use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Tensor, TensorData};
 
-use crate::config::{InputConfig, SENSOR_RAY_CHANNELS, SpagnnConfig, StreamConfig, sensor_ray_channels};
+use crate::config::{SENSOR_RAY_CHANNELS, SpagnnConfig, StreamConfig, sensor_ray_channels};
 
 /// GroupNorm groups for `channels`: 32 (Wu and He's default) or fewer so that each group has >= 4 channels.
 pub fn groups_for(channels: usize) -> usize {
@@ -160,10 +160,9 @@ pub struct Backbone {
     header: Vec<ConvGn>,
     cls: Conv2d,
     reg: Conv2d,
-    /// The grid whose sensor-ray channels join the LiDAR input and their gain (`SpagnnConfig::sensor_rays`),
-    /// else `None`.
+    /// The sensor-ray channels that join the LiDAR input (`SpagnnConfig::sensor_rays`), computed once, else `None`.
     #[module(skip)]
-    rays: Option<(InputConfig, f32)>,
+    rays: Option<Vec<f32>>,
 }
 
 impl Backbone {
@@ -179,7 +178,7 @@ impl Backbone {
         }
         let cls = conv(c, 1, 1, 1, true, device);
         let reg = conv(c, 6, 1, 1, true, device);
-        Self { lidar, map, header, cls, reg, rays: cfg.sensor_rays.then(|| (cfg.input.clone(), cfg.sensor_ray_gain)) }
+        Self { lidar, map, header, cls, reg, rays: cfg.sensor_rays.then(|| sensor_ray_channels(&cfg.input, cfg.sensor_ray_gain)) }
     }
 
     /// - `lidar`: `[b, lidar_channels, ny, nx]`; `map`: `[b, map_channels, ny, nx]` (values 0..1). With
@@ -187,13 +186,9 @@ impl Backbone {
     pub fn forward(&self, lidar: Tensor<4>, map: Tensor<4>) -> HeaderOutput {
         let lidar = match &self.rays {
             None => lidar,
-            Some((input, gain)) => {
+            Some(one) => {
                 let [b, _, h, w] = lidar.dims();
-                let one = sensor_ray_channels(input, *gain);
-                let mut all = Vec::with_capacity(b * one.len());
-                for _ in 0..b {
-                    all.extend_from_slice(&one);
-                }
+                let all = one.repeat(b);
                 let rays = Tensor::<4>::from_data(TensorData::new(all, [b, SENSOR_RAY_CHANNELS, h, w]), &lidar.device());
                 Tensor::cat(vec![lidar, rays], 1)
             }

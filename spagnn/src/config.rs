@@ -30,12 +30,9 @@ pub fn sensor_ray_channels(input: &InputConfig, gain: f32) -> Vec<f32> {
     let (nx, ny, plane) = (input.nx, input.ny, input.nx * input.ny);
     let centre = |i: usize, min: f32| f64::from(min) + (i as f64 + 0.5) * f64::from(input.voxel_m);
     let mut out = vec![0.0f32; SENSOR_RAY_CHANNELS * plane];
-    let mut r_max = 0.0f64;
-    for iy in 0..ny {
-        for ix in 0..nx {
-            r_max = r_max.max(centre(ix, input.x_min_m).hypot(centre(iy, input.y_min_m)));
-        }
-    }
+    // The farthest centre is a corner's.
+    let far = |n: usize, min: f32| centre(0, min).abs().max(centre(n.saturating_sub(1), min).abs());
+    let r_max = far(nx, input.x_min_m).hypot(far(ny, input.y_min_m));
     for iy in 0..ny {
         let y = centre(iy, input.y_min_m);
         for ix in 0..nx {
