@@ -84,12 +84,23 @@ fn the_model_overfits_two_recorded_frames() {
     let twice = harness(&["add-rays", "--checkpoint", rays.to_str().expect("utf-8"), "--out", dir.join("rays2").to_str().expect("utf-8")]);
     assert!(!twice.status.success() && String::from_utf8_lossy(&twice.stderr).contains("already reads"), "{}", String::from_utf8_lossy(&twice.stderr));
     assert!(!dir.join("rays2").exists(), "a refused add-rays wrote its folder");
-    let mut args = vec!["train", "--data", set.to_str().expect("utf-8"), "--preset", "cpu", "--batch-size", "1", "--out", rays.to_str().expect("utf-8")];
+    // `harness add-free-space` on top: the free-space channel goes between the occupancy and the rays, again
+    // with zero weights and the same report.
+    let free = dir.join("free");
+    ok(harness(&["add-free-space", "--checkpoint", rays.to_str().expect("utf-8"), "--out", free.to_str().expect("utf-8")]), "add-free-space");
+    let free_cfg: serde_json::Value = serde_json::from_slice(&fs::read(free.join("config.json")).expect("config.json")).expect("config JSON");
+    assert_eq!(free_cfg["free_space"]["slices"].as_u64(), Some(grid_nz(&model)), "{free_cfg}");
+    let val_free = dir.join("val_free");
+    ok(harness(&["validate", "--checkpoint", free.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--out", val_free.to_str().expect("utf-8")]), "validate the free-space model");
+    let scored_free: serde_json::Value = serde_json::from_slice(&fs::read(val_free.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");
+    assert_eq!(scored_free, scored, "a zero free-space weight changed the report");
+    let mut args = vec!["train", "--data", set.to_str().expect("utf-8"), "--preset", "cpu", "--batch-size", "1", "--out", free.to_str().expect("utf-8")];
     args.extend(["--iterations", "160", "--only", only.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--schedule", "100000,200000", "--val-every", "0", "--resume"]);
     ok(harness(&args), "train --resume the widened model");
-    let state: serde_json::Value = serde_json::from_slice(&fs::read(rays.join("state.json")).expect("state.json")).expect("state JSON");
+    let state: serde_json::Value = serde_json::from_slice(&fs::read(free.join("state.json")).expect("state.json")).expect("state JSON");
     assert_eq!(state["iteration"].as_u64(), Some(160), "{state}");
-    assert!(state["command"].as_str().expect("command").lines().any(|l| l.starts_with("harness add-rays")), "add-rays recorded: {state}");
+    let commands = state["command"].as_str().expect("command");
+    assert!(commands.lines().any(|l| l.starts_with("harness add-rays")) && commands.lines().any(|l| l.starts_with("harness add-free-space")), "widenings recorded: {state}");
     // A truncated checkpoint is refused in words by the loop.
     let weights = model.join("model.bpk");
     let bytes = fs::read(&weights).expect("weights");
@@ -98,4 +109,11 @@ fn the_model_overfits_two_recorded_frames() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("cut short") && !err.contains("panicked"), "{err}");
     assert!(!dir.join("results").join("4way_stop").exists() || fs::read_dir(dir.join("results").join("4way_stop")).map(|d| d.count()).unwrap_or(0) == 0, "nothing written");
+}
+
+/// Height slices of the grid a checkpoint was trained on (its grid.json).
+fn grid_nz(checkpoint: &std::path::Path) -> u64 {
+    let g: serde_json::Value = serde_json::from_slice(&fs::read(checkpoint.join("grid.json")).expect("grid.json")).expect("grid JSON");
+    let (lo, hi, dz) = (g["z_min_m"].as_f64().expect("z_min_m"), g["z_max_m"].as_f64().expect("z_max_m"), g["voxel_z_m"].as_f64().expect("voxel_z_m"));
+    ((hi - lo) / dz).round() as u64
 }

@@ -107,6 +107,14 @@ pub struct TrainArgs {
     /// change from that iteration on (saved in config.json with the next checkpoint, like --base-lr).
     #[arg(long, value_name = "C,R,N")]
     loss_weights: Option<String>,
+    /// A fresh run's LiDAR stream also reads the free-space channel (which cells the newest sweep saw through;
+    /// not in the paper). To add it to a trained checkpoint, use `add-free-space`.
+    #[arg(long)]
+    free_space: bool,
+    /// A fresh run's LiDAR stream also reads the three sensor-ray channels (not in the paper). To add them to a
+    /// trained checkpoint, use `add-rays`.
+    #[arg(long)]
+    sensor_rays: bool,
 }
 
 /// `--loss-weights C,R,N`: three finite, non-negative numbers, not all zero.
@@ -267,6 +275,51 @@ pub fn add_rays(a: &AddRaysArgs) -> Result<()> {
     }
     loss_curve(&state.history, &a.out.join("loss_curve.png"))?;
     eprintln!("add-rays: {} -> {} (iteration {}, weights sha256 {}): the LiDAR stem reads 3 more channels, with zero weights", a.checkpoint.display(), a.out.display(), state.iteration, &state.model_sha256[..12]);
+    Ok(())
+}
+
+/// `harness add-free-space`: a checkpoint that also reads the free-space channel.
+#[derive(Args)]
+pub struct AddFreeSpaceArgs {
+    /// The checkpoint folder to start from (free space off).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Output folder (new), as `add-rays` writes it, with `"free_space"` in config.json.
+    #[arg(long)]
+    out: PathBuf,
+    /// Azimuth bins of the visibility test over the full turn.
+    #[arg(long, default_value_t = spagnn::config::FreeSpaceConfig::DEFAULT_BINS)]
+    azimuth_bins: usize,
+    /// Height slices of the newest sweep (its occupancy channels); default: the checkpoint's grid.json.
+    #[arg(long)]
+    slices: Option<usize>,
+}
+
+/// `harness add-free-space`: the checkpoint with the LiDAR stem widened by the free-space channel, its weights
+/// zero (the same detections and forecasts as before); `train --resume` on the new folder fine-tunes it.
+pub fn add_free_space(a: &AddFreeSpaceArgs) -> Result<()> {
+    let command = command_line();
+    let grid = std::fs::read(a.checkpoint.join("grid.json")).ok();
+    let slices = match (a.slices, &grid) {
+        (Some(s), _) => s,
+        (None, Some(bytes)) => serde_json::from_slice::<sensor_sim::BevGrid>(bytes).with_context(|| format!("{}: not a grid", a.checkpoint.join("grid.json").display()))?.nz(),
+        (None, None) => bail!("{} has no grid.json: say the newest sweep's height slices with --slices", a.checkpoint.display()),
+    };
+    let fs = spagnn::config::FreeSpaceConfig { slices, azimuth_bins: a.azimuth_bins };
+    let device = spagnn::Device::flex();
+    let state = spagnn::checkpoint::add_free_space(&a.checkpoint, &a.out, fs, &device, &command).context("adding the free-space channel")?;
+    if let Some(grid) = grid {
+        spagnn::checkpoint::write_atomic(&a.out.join("grid.json"), &grid)?;
+    }
+    loss_curve(&state.history, &a.out.join("loss_curve.png"))?;
+    eprintln!(
+        "add-free-space: {} -> {} (iteration {}, weights sha256 {}): the LiDAR stem reads the free-space map of the newest sweep's {slices} height slices ({} azimuth bins), with zero weights",
+        a.checkpoint.display(),
+        a.out.display(),
+        state.iteration,
+        &state.model_sha256[..12],
+        a.azimuth_bins
+    );
     Ok(())
 }
 
@@ -604,6 +657,9 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             eprintln!("warning: {} was trained on a training set whose manifest differs from {}", a.out.display(), a.data.display());
         }
         eprintln!("train: resuming {} at iteration {}{}", a.out.display(), t.iteration, if t.fresh_optimizer { " with a fresh Adam state (the checkpoint holds weights only)" } else { "" });
+        if (a.free_space && t.config.free_space.is_none()) || (a.sensor_rays && !t.config.sensor_rays) {
+            bail!("--resume: {} was trained without {}: widen it first with `harness {}`", a.out.display(), if a.free_space { "free space" } else { "sensor rays" }, if a.free_space { "add-free-space" } else { "add-rays" });
+        }
         let mut t = t;
         // Provenance: every manifest this checkpoint has trained on is in state.json. A resume on another
         // `--data` than the first records that set's manifest beside the extra sets'.
@@ -654,6 +710,10 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             cfg.train.schedule_iters = [x, y];
         }
         cfg.train.freeze_backbone = a.freeze_backbone;
+        cfg.sensor_rays = a.sensor_rays;
+        if a.free_space {
+            cfg.free_space = Some(spagnn::config::FreeSpaceConfig { slices: set.grid.nz(), azimuth_bins: spagnn::config::FreeSpaceConfig::DEFAULT_BINS });
+        }
         if let Some(w) = loss_weights {
             cfg.train.loss_weights = w;
         }

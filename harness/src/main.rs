@@ -65,6 +65,8 @@ enum Command {
     Average(cmd_train::AverageArgs),
     /// A copy of a checkpoint whose LiDAR stream also reads the sensor-ray channels (zero weights), to fine-tune.
     AddRays(cmd_train::AddRaysArgs),
+    /// A checkpoint widened by the free-space input channel (zero weights; fine-tune with `train --resume`).
+    AddFreeSpace(cmd_train::AddFreeSpaceArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Differences between runs over the same frames (L2, collisions) with paired block-bootstrap intervals.
@@ -88,6 +90,7 @@ fn main() -> ExitCode {
         Command::Validate(a) => cmd_train::validate_checkpoint(&a),
         Command::Average(a) => cmd_train::average(&a),
         Command::AddRays(a) => cmd_train::add_rays(&a),
+        Command::AddFreeSpace(a) => cmd_train::add_free_space(&a),
         Command::Sweep(a) => cmd_sweep::sweep(&a),
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),

@@ -20,6 +20,7 @@ use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::config::{SENSOR_RAY_CHANNELS, SpagnnConfig, StreamConfig, sensor_ray_channels};
+use crate::free_space::{FREE_SPACE_CHANNELS, FreeSpace};
 
 /// GroupNorm groups for `channels`: 32 (Wu and He's default) or fewer so that each group has >= 4 channels.
 pub fn groups_for(channels: usize) -> usize {
@@ -163,6 +164,9 @@ pub struct Backbone {
     /// The sensor-ray channels that join the LiDAR input (`SpagnnConfig::sensor_rays`), computed once, else `None`.
     #[module(skip)]
     rays: Option<Vec<f32>>,
+    /// The free-space test (`SpagnnConfig::free_space`), else `None`.
+    #[module(skip)]
+    free: Option<FreeSpace>,
 }
 
 impl Backbone {
@@ -178,12 +182,24 @@ impl Backbone {
         }
         let cls = conv(c, 1, 1, 1, true, device);
         let reg = conv(c, 6, 1, 1, true, device);
-        Self { lidar, map, header, cls, reg, rays: cfg.sensor_rays.then(|| sensor_ray_channels(&cfg.input, cfg.sensor_ray_gain)) }
+        Self { lidar, map, header, cls, reg, rays: cfg.sensor_rays.then(|| sensor_ray_channels(&cfg.input, cfg.sensor_ray_gain)),
+            free: cfg.free_space.as_ref().map(|f| FreeSpace::new(&cfg.input, f)),
+        }
     }
 
     /// - `lidar`: `[b, lidar_channels, ny, nx]`; `map`: `[b, map_channels, ny, nx]` (values 0..1). With
-    ///   sensor rays on, their three channels are appended to `lidar` here.
+    ///   free space on, its map of the newest sweep is appended to `lidar` here (computed on the host), then with
+    ///   sensor rays on, their three channels.
     pub fn forward(&self, lidar: Tensor<4>, map: Tensor<4>) -> HeaderOutput {
+        let lidar = match &self.free {
+            None => lidar,
+            Some(fs) => {
+                let [b, _, h, w] = lidar.dims();
+                let current = lidar.clone().narrow(1, 0, fs.slices()).into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+                let free = Tensor::<4>::from_data(TensorData::new(fs.batch(&current, b), [b, FREE_SPACE_CHANNELS, h, w]), &lidar.device());
+                Tensor::cat(vec![lidar, free], 1)
+            }
+        };
         let lidar = match &self.rays {
             None => lidar,
             Some(one) => {

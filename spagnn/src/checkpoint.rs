@@ -322,6 +322,24 @@ pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, gain: f32, device
         return Err("the model already reads the sensor-ray channels".into());
     }
     let wide_cfg = SpagnnConfig { sensor_rays: true, sensor_ray_gain: gain, ..config.clone() };
+    // The rays come last in the stem.
+    widen_lidar_stem(config, model, wide_cfg, config.lidar_stem_channels(), device)
+}
+
+/// `model` (of `config`, free space off) with the free-space channel on ([`crate::free_space`], `bins` azimuth
+/// bins, the newest sweep's `slices` height slices), the stem's new weights zero as in [`with_sensor_rays`].
+pub fn with_free_space(config: &SpagnnConfig, model: &Spagnn, fs: crate::config::FreeSpaceConfig, device: &Device) -> Result<(SpagnnConfig, Spagnn), String> {
+    if config.free_space.is_some() {
+        return Err("the model already reads the free-space channel".into());
+    }
+    let wide_cfg = SpagnnConfig { free_space: Some(fs), ..config.clone() };
+    // Free space sits right after the occupancy, before any sensor rays.
+    widen_lidar_stem(config, model, wide_cfg, config.input.lidar_channels, device)
+}
+
+/// `model` as a model of `wide_cfg`, whose LiDAR stem reads more channels, inserted at stem channel `at`: every
+/// other parameter as it was, the new channels' weights zero.
+fn widen_lidar_stem(config: &SpagnnConfig, model: &Spagnn, wide_cfg: SpagnnConfig, at: usize, device: &Device) -> Result<(SpagnnConfig, Spagnn), String> {
     wide_cfg.validate().map_err(|e| e.to_string())?;
     let wide = Spagnn::new(&wide_cfg, device);
     let mut old = Collect(Vec::new());
@@ -331,7 +349,8 @@ pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, gain: f32, device
     if old.0.len() != new.0.len() {
         return Err(format!("{} parameters, the widened model has {}", old.0.len(), new.0.len()));
     }
-    let (cin, extra) = (config.input.lidar_channels, crate::config::SENSOR_RAY_CHANNELS);
+    let (cin, cout) = (config.lidar_stem_channels(), wide_cfg.lidar_stem_channels());
+    let extra = cout - cin;
     let mut widened = 0;
     let mut values = Vec::with_capacity(old.0.len());
     for ((old_shape, old_values), (new_shape, _)) in old.0.into_iter().zip(&new.0) {
@@ -340,12 +359,14 @@ pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, gain: f32, device
         } else if let ([o, c, kh, kw], [o2, c2, kh2, kw2]) = (old_shape.as_slice(), new_shape.as_slice())
             && (o, kh, kw) == (o2, kh2, kw2)
             && *c == cin
-            && *c2 == cin + extra
+            && *c2 == cout
         {
             let k = kh * kw;
             let mut v = vec![0.0f32; o * c2 * k];
             for oi in 0..*o {
-                v[oi * c2 * k..oi * c2 * k + c * k].copy_from_slice(&old_values[oi * c * k..(oi + 1) * c * k]);
+                let (src, dst) = (&old_values[oi * c * k..(oi + 1) * c * k], &mut v[oi * c2 * k..(oi + 1) * c2 * k]);
+                dst[..at * k].copy_from_slice(&src[..at * k]);
+                dst[(at + extra) * k..].copy_from_slice(&src[at * k..]);
             }
             values.push(v);
             widened += 1;
@@ -356,21 +377,39 @@ pub fn with_sensor_rays(config: &SpagnnConfig, model: &Spagnn, gain: f32, device
     if widened != 1 {
         return Err(format!("{widened} kernels widened, expected the LiDAR stem's alone"));
     }
-    Ok((wide_cfg.clone(), wide.map(&mut Replace(values.into_iter()))))
+    Ok((wide_cfg, wide.map(&mut Replace(values.into_iter()))))
+}
+
+/// `harness add-free-space`: the checkpoint in `dir` with the free-space channel on ([`with_free_space`])
+/// written into `out`, as [`add_sensor_rays`] does.
+pub fn add_free_space(dir: &Path, out: &Path, fs: crate::config::FreeSpaceConfig, device: &Device, command: &str) -> Result<TrainState, CheckpointError> {
+    widen_checkpoint(dir, out, command, device, |cfg, model| with_free_space(cfg, model, fs, device))
+}
+
+/// `dir`'s checkpoint passed through `widen`, written into the new folder `out` with `dir`'s state and
+/// `command` added, without optimizer state.
+fn widen_checkpoint(
+    dir: &Path,
+    out: &Path,
+    command: &str,
+    device: &Device,
+    widen: impl FnOnce(&SpagnnConfig, &Spagnn) -> Result<(SpagnnConfig, Spagnn), String>,
+) -> Result<TrainState, CheckpointError> {
+    if out.join(STATE_FILE).exists() {
+        return Err(invalid(out, "already holds a checkpoint: choose another output folder"));
+    }
+    let loaded = load(dir, device, false)?;
+    let (cfg, model) = widen(&loaded.config, &loaded.model).map_err(|e| invalid(&dir.join(CONFIG_FILE), e))?;
+    let mut state = loaded.state.clone();
+    state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
+    save(out, &cfg, &model, None, &state)
 }
 
 /// `harness add-rays`: the checkpoint in `dir` with sensor rays on ([`with_sensor_rays`]) written into `out`, a
 /// new folder, with `dir`'s state (iteration, history, data hashes) and `command` added; no optimizer state, so
 /// `train --resume` continues from it with a fresh Adam state.
 pub fn add_sensor_rays(dir: &Path, out: &Path, gain: f32, device: &Device, command: &str) -> Result<TrainState, CheckpointError> {
-    if out.join(STATE_FILE).exists() {
-        return Err(invalid(out, "already holds a checkpoint: choose another output folder"));
-    }
-    let loaded = load(dir, device, false)?;
-    let (cfg, model) = with_sensor_rays(&loaded.config, &loaded.model, gain, device).map_err(|e| invalid(&dir.join(CONFIG_FILE), e))?;
-    let mut state = loaded.state.clone();
-    state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
-    save(out, &cfg, &model, None, &state)
+    widen_checkpoint(dir, out, command, device, |cfg, model| with_sensor_rays(cfg, model, gain, device))
 }
 
 #[cfg(test)]
@@ -416,12 +455,25 @@ mod ray_tests {
             let l = Tensor::<4>::from_data(TensorData::new(lidar.clone(), [1, 4, 24, 40]), &device);
             let mp = Tensor::<4>::from_data(TensorData::new(map.clone(), [1, 2, 24, 40]), &device);
             let out = m.header(l, mp);
-            (out.logits.into_data().to_vec::<f32>().unwrap(), out.boxes.into_data().to_vec::<f32>().unwrap())
+            (out.logits.into_data().try_to_vec::<f32>().unwrap(), out.boxes.into_data().try_to_vec::<f32>().unwrap())
         };
         // The widened stem reads 4 + 3 channels (a stem of 4 would fail on the appended rays), with zero weights
         // on the rays: the same outputs, bit for bit.
         assert_eq!(run(&model), run(&wide));
         assert!(with_sensor_rays(&wide_cfg, &wide, 1.0, &device).unwrap_err().contains("already"));
         assert!(with_sensor_rays(&cfg, &model, f32::NAN, &device).unwrap_err().contains("sensor_ray_gain"));
+        // Free space goes between the occupancy and the rays: widening the ray model moves the ray weights up by
+        // one channel, so the outputs stay the same (a free-space channel inserted elsewhere would meet a ray
+        // weight and change them).
+        let fs = crate::config::FreeSpaceConfig { slices: 2, azimuth_bins: 720 };
+        let (both_cfg, both) = with_free_space(&wide_cfg, &wide, fs, &device).unwrap();
+        assert_eq!(both_cfg.lidar_stem_channels(), 4 + 1 + 3);
+        assert_eq!(run(&wide), run(&both));
+        assert!(with_free_space(&both_cfg, &both, fs, &device).unwrap_err().contains("already"));
+        let bad = crate::config::FreeSpaceConfig { slices: 5, azimuth_bins: 720 };
+        assert!(with_free_space(&cfg, &model, bad, &device).unwrap_err().contains("slices"));
+        // And on the plain model.
+        let (_, free_only) = with_free_space(&cfg, &model, fs, &device).unwrap();
+        assert_eq!(run(&model), run(&free_only));
     }
 }

@@ -7,6 +7,9 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::free_space::FreeSpaceConfig;
+use crate::free_space::FREE_SPACE_CHANNELS;
+
 /// Future steps forecast: 0.1 s ... 3.0 s.
 pub const FUTURE_STEPS: usize = 30;
 /// Seconds between forecast steps.
@@ -251,6 +254,11 @@ pub struct SpagnnConfig {
     /// start from a checkpoint without rays, at a fine-tune's low rate, needs g >> 1 for them to be picked up.
     #[serde(default = "unit_gain", skip_serializing_if = "is_unit_gain")]
     pub sensor_ray_gain: f32,
+    /// The free-space channel ([`crate::free_space`]): which cells the newest sweep's rays crossed before their
+    /// first return, computed by the backbone from the occupancy and appended to it (before the sensor rays). Not
+    /// in the paper (absent from `config.json`: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free_space: Option<FreeSpaceConfig>,
     /// LiDAR stream (the paper: layers 2, 2, 3, 6; filters 32, 64, 128, 256; strides 1, 2, 2, 2).
     pub lidar_stream: StreamConfig,
     /// Map stream (the paper: layers 2, 2, 3, 3; filters 16, 32, 64, 128; strides 1, 2, 2, 2).
@@ -309,6 +317,7 @@ impl SpagnnConfig {
             input,
             sensor_rays: false,
             sensor_ray_gain: 1.0,
+            free_space: None,
             lidar_stream: StreamConfig { layers: [2, 2, 3, 6], widths: [32, 64, 128, 256], strides: [1, 2, 2, 2] },
             map_stream: StreamConfig { layers: [2, 2, 3, 3], widths: [16, 32, 64, 128], strides: [1, 2, 2, 2] },
             stem_stride: 2,
@@ -388,6 +397,9 @@ impl SpagnnConfig {
         if !(self.sensor_ray_gain.is_finite() && self.sensor_ray_gain > 0.0 && self.sensor_ray_gain <= 1000.0) {
             return bad(format!("sensor_ray_gain {} must lie in (0, 1000]", self.sensor_ray_gain));
         }
+        if let Some(f) = &self.free_space {
+            f.validate(i).map_err(ConfigError::Invalid)?;
+        }
         if self.stem_stride == 0 || self.header_width == 0 || self.header_layers == 0 {
             return bad("stem_stride, header_layers and header_width must be >= 1".into());
         }
@@ -461,9 +473,15 @@ impl SpagnnConfig {
         Ok(())
     }
 
-    /// Input channels of the LiDAR stream's stem: the occupancy, plus the sensor-ray channels when on.
+    /// Input channels of the LiDAR stream's stem: the occupancy, then the free-space channel and the sensor-ray
+    /// channels when on.
     pub fn lidar_stem_channels(&self) -> usize {
-        self.input.lidar_channels + if self.sensor_rays { SENSOR_RAY_CHANNELS } else { 0 }
+        self.input.lidar_channels + self.free_space_channels() + if self.sensor_rays { SENSOR_RAY_CHANNELS } else { 0 }
+    }
+
+    /// Channels the free-space map adds (0 when off).
+    pub fn free_space_channels(&self) -> usize {
+        if self.free_space.is_some() { FREE_SPACE_CHANNELS } else { 0 }
     }
 
     /// Learning rate: `base_lr x batch_size` (the paper's rule).

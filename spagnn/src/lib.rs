@@ -2,6 +2,7 @@
 //!
 //! - [`config`]: [`SpagnnConfig`] with the `paper`, `cpu` and `tiny` presets and the ablation [`Variant`]s.
 //! - [`backbone`]: the two-stream PIXOR-style backbone with GroupNorm and the header CNN_F.
+//! - [`free_space`]: the optional free-space input channel (what the newest sweep saw through).
 //! - [`detect`]: anchors, box coding, top-k + NMS decoding, detection targets, BCE with hard negative mining,
 //!   smooth L1.
 //! - [`rroi`]: Rotated RoI Align (heading-aligned 41 x 25 m regions), built on `grid_sample_2d`.
@@ -18,6 +19,7 @@ pub mod compute;
 pub mod config;
 pub mod detect;
 pub mod e2e;
+pub mod free_space;
 pub mod loss;
 pub mod model;
 pub mod relational;

@@ -94,6 +94,7 @@ impl Trainer {
         // So does its input: the backbone reads the sensor-ray channels when the checkpoint's did.
         t.config.sensor_rays = loaded.config.sensor_rays;
         t.config.sensor_ray_gain = loaded.config.sensor_ray_gain;
+        t.config.free_space = loaded.config.free_space;
         let model = t.model.with_backbone_of(&loaded.model);
         t.model = if t.config.train.freeze_backbone { model.freeze_backbone() } else { model };
         Ok(t)
