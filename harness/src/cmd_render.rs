@@ -41,6 +41,10 @@ pub struct RenderArgs {
     /// BEV grid of the sensor view (with --lidar): `cpu`, `paper_hdl64`, `paper_hdl32`.
     #[arg(long, default_value = "cpu")]
     grid: String,
+    /// With --lidar: shade the cells the sweep did not see through (the model's free-space channel: occupied,
+    /// or behind the first return of their azimuth).
+    #[arg(long, requires = "lidar")]
+    free_space: bool,
     /// Image size in pixels (square).
     #[arg(long, default_value_t = 1000)]
     size: u32,
@@ -82,8 +86,14 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         let mount = sensor_sim::EgoFromLidar::new(m.x_m, m.y_m, m.z_m, m.yaw_deg.to_radians());
         let sweep = sensor_sim::cast_sweep(&profile, prev.as_ref(), &frame, &[], a.seed.unwrap_or(1));
         let raster = sensor_sim::MapRasterizer::new(sim.map()).rasterize(&grid, frame.ego.pose(), &mount, &frame.signals)?;
-        let title = format!("{label}  frame {}  t={:.1} s  {}: {} points", frame.frame, frame.t, profile.name, sweep.points.len());
-        let png = crate::render_lidar::render_sensor_view(&grid, &raster.data, &sweep, m.z_m, &title).map_err(anyhow::Error::msg)?;
+        let mut title = format!("{label}  frame {}  t={:.1} s  {}: {} points", frame.frame, frame.t, profile.name, sweep.points.len());
+        let free = if a.free_space {
+            title.push_str("  shaded: not seen through");
+            Some(free_space_map(&grid, &sweep, &mount)?)
+        } else {
+            None
+        };
+        let png = crate::render_lidar::render_sensor_view(&grid, &raster.data, &sweep, m.z_m, free.as_deref(), &title).map_err(anyhow::Error::msg)?;
         traffic::trace::write_atomic(&a.out, &png)?;
         eprintln!("rendered {title} to {}", a.out.display());
         return Ok(());
@@ -97,6 +107,20 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     traffic::trace::write_atomic(&a.out, &png)?;
     eprintln!("rendered {label} frame {} (t = {:.1} s) to {}", frame.frame, frame.t, a.out.display());
     Ok(())
+}
+
+/// The model's free-space channel of one sweep on `grid`: the sweep voxelized alone, then
+/// [`spagnn::free_space::FreeSpace`] over its height slices.
+fn free_space_map(grid: &sensor_sim::BevGrid, sweep: &sensor_sim::Sweep, mount: &sensor_sim::EgoFromLidar) -> Result<Vec<f32>> {
+    let one = sensor_sim::BevGrid { sweeps: 1, ..*grid };
+    let mut history = sensor_sim::SweepHistory::for_grid(&one);
+    history.push(sweep.clone());
+    let (bev, _) = sensor_sim::voxelize(&one, &history, mount, &sensor_sim::FlatGround(0.0))?;
+    let input = crate::model_io::input_config(&one, 0);
+    let cfg = spagnn::config::FreeSpaceConfig::for_slices(one.nz());
+    let mut free = vec![0.0f32; one.nx() * one.ny()];
+    spagnn::free_space::FreeSpace::new(&input, &cfg).visible_into(&bev.data, &mut free);
+    Ok(free)
 }
 
 fn parse_point(s: &str) -> Result<[f64; 2], String> {

@@ -305,7 +305,7 @@ pub fn add_free_space(a: &AddFreeSpaceArgs) -> Result<()> {
         (None, Some(bytes)) => serde_json::from_slice::<sensor_sim::BevGrid>(bytes).with_context(|| format!("{}: not a grid", a.checkpoint.join("grid.json").display()))?.nz(),
         (None, None) => bail!("{} has no grid.json: say the newest sweep's height slices with --slices", a.checkpoint.display()),
     };
-    let fs = spagnn::config::FreeSpaceConfig { slices, azimuth_bins: a.azimuth_bins };
+    let fs = spagnn::config::FreeSpaceConfig { azimuth_bins: a.azimuth_bins, ..spagnn::config::FreeSpaceConfig::for_slices(slices) };
     let device = spagnn::Device::flex();
     let state = spagnn::checkpoint::add_free_space(&a.checkpoint, &a.out, fs, &device, &command).context("adding the free-space channel")?;
     if let Some(grid) = grid {
@@ -712,7 +712,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         cfg.train.freeze_backbone = a.freeze_backbone;
         cfg.sensor_rays = a.sensor_rays;
         if a.free_space {
-            cfg.free_space = Some(spagnn::config::FreeSpaceConfig { slices: set.grid.nz(), azimuth_bins: spagnn::config::FreeSpaceConfig::DEFAULT_BINS });
+            cfg.free_space = Some(spagnn::config::FreeSpaceConfig::for_slices(set.grid.nz()));
         }
         if let Some(w) = loss_weights {
             cfg.train.loss_weights = w;

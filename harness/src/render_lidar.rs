@@ -39,12 +39,21 @@ fn height_colour(h: f32) -> [u8; 3] {
     [(40.0 + 215.0 * u) as u8, (90.0 + 60.0 * (1.0 - (2.0 * u - 1.0).abs())) as u8, (220.0 * (1.0 - u) + 20.0) as u8]
 }
 
+/// What the shading of cells the sensor did not see through blends toward, and how much.
+const SHADOW: ([u8; 3], f32) = ([120, 124, 140], 0.45);
+
 /// Renders `raster` (`[MAP_CHANNELS.len(), ny, nx]`) and `sweep`'s points; `sensor_height_m` turns LiDAR z into
-/// height above the ground; `title` goes top-left.
-pub fn render_sensor_view(grid: &BevGrid, raster: &[u8], sweep: &Sweep, sensor_height_m: f64, title: &str) -> Result<Vec<u8>, String> {
+/// height above the ground; `title` goes top-left. With `free` (`[ny, nx]`, the model's free-space channel),
+/// the cells it marks 0 (occupied or in a shadow) are shaded.
+pub fn render_sensor_view(grid: &BevGrid, raster: &[u8], sweep: &Sweep, sensor_height_m: f64, free: Option<&[f32]>, title: &str) -> Result<Vec<u8>, String> {
     let (nx, ny) = (grid.nx(), grid.ny());
     if raster.len() != MAP_CHANNELS.len() * nx * ny {
         return Err(format!("map raster has {} values, the grid needs {}", raster.len(), MAP_CHANNELS.len() * nx * ny));
+    }
+    if let Some(f) = free
+        && f.len() != nx * ny
+    {
+        return Err(format!("free-space map has {} values, the grid needs {}", f.len(), nx * ny));
     }
     let s = scale(grid);
     // Image columns run along -y (left of the sensor on the left), rows along -x (forward at the top).
@@ -67,6 +76,10 @@ pub fn render_sensor_view(grid: &BevGrid, raster: &[u8], sweep: &Sweep, sensor_h
                 if raster[ch * plane + iy * nx + ix] != 0 {
                     colour = c;
                 }
+            }
+            if free.is_some_and(|f| f[iy * nx + ix] < 0.5) {
+                let (c, a) = SHADOW;
+                colour = [0, 1, 2].map(|k| (f32::from(colour[k]) * (1.0 - a) + f32::from(c[k]) * a) as u8);
             }
             let (px, py) = cell_px(ix, iy);
             fill(&mut pm, px, py, s as f32, colour);
@@ -108,7 +121,7 @@ mod tests {
         let (ix, iy) = grid.cell_of(10.0, 0.0).expect("in grid");
         raster[drivable * nx * ny + iy * nx + ix] = 1;
         let sweep = Sweep { points: vec![[-10.0, 0.0, -0.3, 0.5]], ..Sweep::default() };
-        let png = render_sensor_view(&grid, &raster, &sweep, 1.8, "").expect("renders");
+        let png = render_sensor_view(&grid, &raster, &sweep, 1.8, None, "").expect("renders");
         let pm = Pixmap::decode_png(&png).expect("decodes");
         let s = scale(&grid);
         assert_eq!((pm.width(), pm.height()), (ny as u32 * s, nx as u32 * s));
@@ -121,5 +134,18 @@ mod tests {
         let (qx, qy) = (((ny as f64 - fy) * f64::from(s)) as u32, ((nx as f64 - fx) * f64::from(s)) as u32);
         let q = pm.pixel(qx, qy).expect("inside");
         assert_ne!((q.red(), q.green(), q.blue()), (BACKGROUND[0], BACKGROUND[1], BACKGROUND[2]), "the point is drawn");
+        // With a free-space map that marks only that drivable cell unseen, it alone is shaded.
+        let mut free = vec![1.0f32; nx * ny];
+        free[iy * nx + ix] = 0.0;
+        let shaded = Pixmap::decode_png(&render_sensor_view(&grid, &raster, &sweep, 1.8, Some(&free), "").expect("renders")).expect("decodes");
+        let p = shaded.pixel(px, py).expect("inside");
+        let want = [222u8, 226, 234].map(|v| v as f32 * 0.55);
+        let want = [0, 1, 2].map(|k| (want[k] + [120.0f32, 124.0, 140.0][k] * 0.45) as u8);
+        assert_eq!((p.red(), p.green(), p.blue()), (want[0], want[1], want[2]), "the unseen cell is shaded");
+        let (ox, oy) = (px + 3 * s, py);
+        let o = shaded.pixel(ox, oy).expect("inside");
+        let o0 = pm.pixel(ox, oy).expect("inside");
+        assert_eq!(o, o0, "a seen cell is drawn as without the map");
+        assert!(render_sensor_view(&grid, &raster, &sweep, 1.8, Some(&free[1..]), "").is_err());
     }
 }

@@ -465,12 +465,12 @@ mod ray_tests {
         // Free space goes between the occupancy and the rays: widening the ray model moves the ray weights up by
         // one channel, so the outputs stay the same (a free-space channel inserted elsewhere would meet a ray
         // weight and change them).
-        let fs = crate::config::FreeSpaceConfig { slices: 2, azimuth_bins: 720 };
+        let fs = crate::config::FreeSpaceConfig { slices: 2, ground_slices: 1, azimuth_bins: 720 };
         let (both_cfg, both) = with_free_space(&wide_cfg, &wide, fs, &device).unwrap();
         assert_eq!(both_cfg.lidar_stem_channels(), 4 + 1 + 3);
         assert_eq!(run(&wide), run(&both));
         assert!(with_free_space(&both_cfg, &both, fs, &device).unwrap_err().contains("already"));
-        let bad = crate::config::FreeSpaceConfig { slices: 5, azimuth_bins: 720 };
+        let bad = crate::config::FreeSpaceConfig { slices: 5, ground_slices: 1, azimuth_bins: 720 };
         assert!(with_free_space(&cfg, &model, bad, &device).unwrap_err().contains("slices"));
         // And on the plain model.
         let (_, free_only) = with_free_space(&cfg, &model, fs, &device).unwrap();

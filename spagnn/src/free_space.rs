@@ -7,15 +7,16 @@
 //!
 //! # From the occupancy alone
 //! The map is a function of the model's input, so training, inference, test-time turns and benchmarks all get
-//! it the same way, without a second data path. Ground returns lie below the grid, so they are not in the
-//! occupancy; the map therefore takes every azimuth without an occupied cell as seen to the grid's edge (the
-//! synthetic LiDAR reaches the ground across the whole `cpu` and `paper` grids).
+//! it the same way, without a second data path. The grid's lowest slice holds the ground returns (sensor_sim's
+//! grids start 0.1 m below the ground), which show how far each ray reached; the slices above hold what
+//! stops a ray short of the ground.
 //!
 //! # The test
-//! The full turn about the LiDAR (the origin) is cut into `azimuth_bins` equal bins. Each occupied column (any
-//! of the newest sweep's height slices) blocks every bin its cell covers, at its centre's range; a cell is free
-//! (1) where its centre's range is below the nearest block of its centre's bin, else 0 (occupied, or in a
-//! shadow).
+//! The full turn about the LiDAR (the origin) is cut into `azimuth_bins` equal bins. Every occupied column of
+//! the newest sweep reaches each bin its cell covers, at its centre's range; a column occupied above the
+//! `ground_slices` also blocks them there. A cell is free (1) where its centre's range is below the nearest
+//! block of its centre's bin and not beyond the farthest reach, else 0 (occupied above the ground, in a shadow,
+//! or where no ray of that azimuth came back).
 
 use serde::{Deserialize, Serialize};
 
@@ -30,6 +31,8 @@ pub struct FreeSpaceConfig {
     /// Occupancy channels of the newest sweep: channels `0..slices` (its height slices, sensor_sim's `[t][z]`
     /// order).
     pub slices: usize,
+    /// The lowest of those that hold the ground returns (1 on sensor_sim's grids): they do not block.
+    pub ground_slices: usize,
     /// Azimuth bins over the full turn (1440: 0.25 degrees, 12 cm at 28 m).
     pub azimuth_bins: usize,
 }
@@ -38,10 +41,18 @@ impl FreeSpaceConfig {
     /// Bins of the default resolution, 0.25 degrees.
     pub const DEFAULT_BINS: usize = 1440;
 
+    /// The newest sweep's `slices` height slices, the lowest the ground's, at the default resolution.
+    pub fn for_slices(slices: usize) -> Self {
+        Self { slices, ground_slices: 1, azimuth_bins: Self::DEFAULT_BINS }
+    }
+
     /// Checks the values against the input.
     pub fn validate(&self, input: &InputConfig) -> Result<(), String> {
         if self.slices == 0 || self.slices > input.lidar_channels {
             return Err(format!("free_space.slices {} must lie in 1..={} (the LiDAR channels)", self.slices, input.lidar_channels));
+        }
+        if self.ground_slices >= self.slices {
+            return Err(format!("free_space.ground_slices {} must be below slices {}", self.ground_slices, self.slices));
         }
         if !(8..=1 << 16).contains(&self.azimuth_bins) {
             return Err(format!("free_space.azimuth_bins {} must lie in 8..=65536", self.azimuth_bins));
@@ -65,6 +76,7 @@ struct CellRay {
 #[derive(Debug, Clone)]
 pub struct FreeSpace {
     slices: usize,
+    ground: usize,
     bins: usize,
     cells: Vec<CellRay>,
 }
@@ -91,7 +103,7 @@ impl FreeSpace {
                 cells.push(CellRay { range: range as f32, bin: bin as u32, half: half as u32 });
             }
         }
-        Self { slices: cfg.slices, bins, cells }
+        Self { slices: cfg.slices, ground: cfg.ground_slices, bins, cells }
     }
 
     /// The newest sweep's channels it reads.
@@ -109,19 +121,26 @@ impl FreeSpace {
         assert_eq!(current.len(), self.slices * plane, "free space: occupancy length");
         assert_eq!(out.len(), plane, "free space: output length");
         let mut block = vec![f32::INFINITY; self.bins];
+        let mut reach = vec![0.0f32; self.bins];
         let bins = self.bins as i64;
         for (k, c) in self.cells.iter().enumerate() {
-            if !(0..self.slices).any(|s| current[s * plane + k] > 0.5) {
+            let occupied = |s: usize| current[s * plane + k] > 0.5;
+            let blocks = (self.ground..self.slices).any(occupied);
+            if !blocks && !(0..self.ground).any(occupied) {
                 continue;
             }
             let (lo, hi) = (i64::from(c.bin) - i64::from(c.half), i64::from(c.bin) + i64::from(c.half));
             for b in lo..=hi {
                 let b = b.rem_euclid(bins) as usize;
-                block[b] = block[b].min(c.range);
+                reach[b] = reach[b].max(c.range);
+                if blocks {
+                    block[b] = block[b].min(c.range);
+                }
             }
         }
         for (o, c) in out.iter_mut().zip(&self.cells) {
-            *o = f32::from(u8::from(c.range < block[c.bin as usize]));
+            let b = c.bin as usize;
+            *o = f32::from(u8::from(c.range < block[b] && c.range <= reach[b]));
         }
     }
 
@@ -154,19 +173,40 @@ mod tests {
         iy * 20 + ix
     }
 
-    #[test]
-    fn an_empty_sweep_sees_everything() {
-        let fs = FreeSpace::new(&input(), &FreeSpaceConfig { slices: 2, azimuth_bins: 1440 });
-        let mut out = vec![0.0; 200];
-        fs.visible_into(&[0.0; 400], &mut out);
-        assert!(out.iter().all(|&v| v == 1.0));
+    fn two_slices(bins: usize) -> FreeSpace {
+        FreeSpace::new(&input(), &FreeSpaceConfig { slices: 2, ground_slices: 1, azimuth_bins: bins })
+    }
+
+    /// The newest sweep's two slices with a ground return in every cell of slice 0.
+    fn ground_everywhere() -> Vec<f32> {
+        let mut occ = vec![0.0f32; 2 * 200];
+        occ[..200].fill(1.0);
+        occ
     }
 
     #[test]
-    fn an_occupied_cell_shadows_what_lies_behind_it_and_nothing_in_front() {
-        let fs = FreeSpace::new(&input(), &FreeSpaceConfig { slices: 2, azimuth_bins: 1440 });
-        let mut occ = vec![0.0f32; 2 * 200];
-        // Cell (15, 5): centre (5.5, 0.5), in the second height slice.
+    fn the_ground_returns_show_what_was_seen_and_nothing_else_is() {
+        let fs = two_slices(1440);
+        let mut out = vec![0.5; 200];
+        fs.visible_into(&ground_everywhere(), &mut out);
+        assert!(out.iter().all(|&v| v == 1.0), "ground everywhere: all seen");
+        fs.visible_into(&[0.0; 400], &mut out);
+        assert!(out.iter().all(|&v| v == 0.0), "no return: nothing seen");
+        // Ground returns out to (5.5, 0.5) only along +x: the cells in front are seen, those beyond are not.
+        let mut occ = vec![0.0f32; 400];
+        occ[cell(15, 5)] = 1.0;
+        fs.visible_into(&occ, &mut out);
+        assert_eq!(out[cell(15, 5)], 1.0, "the ground return's own cell");
+        assert_eq!(out[cell(12, 5)], 1.0);
+        assert_eq!(out[cell(17, 5)], 0.0);
+        assert_eq!(out[cell(5, 5)], 0.0, "the far side of the sensor got no return");
+    }
+
+    #[test]
+    fn an_obstacle_shadows_what_lies_behind_it_and_nothing_in_front() {
+        let fs = two_slices(1440);
+        let mut occ = ground_everywhere();
+        // Cell (15, 5): centre (5.5, 0.5), a return above the ground slice.
         occ[200 + cell(15, 5)] = 1.0;
         let mut out = vec![0.0; 200];
         fs.visible_into(&occ, &mut out);
@@ -174,27 +214,34 @@ mod tests {
         for ix in 15..20 {
             assert_eq!(out[cell(ix, 5)], 0.0, "({ix}, 5)");
         }
-        // In front along the same ray, all free; so is everything on the far side of the sensor and off to the side.
+        // In front along the same ray, all free; so is everything on the far side of the sensor.
         for ix in 10..15 {
             assert_eq!(out[cell(ix, 5)], 1.0, "({ix}, 5)");
         }
         assert_eq!(out[cell(4, 4)], 1.0);
-        assert_eq!(out[cell(15, 9)], 1.0);
-        // The shadow is the cell's angular footprint: (9.5, 0.5) is behind (the same azimuth to within the
-        // half-diagonal), (9.5, 4.5) at 25 degrees is not.
+        // The shadow is the cell's angular footprint, half-diagonal 0.71 m at 5.52 m (7.4 degrees) each side of
+        // 5.2 degrees: (8.5, 1.5) at 10.0 degrees is behind it, (6.5, 1.5) at 13.0 and (9.5, 4.5) at 25.3 are not.
+        assert_eq!(out[cell(18, 6)], 0.0);
+        assert_eq!(out[cell(16, 6)], 1.0);
         assert_eq!(out[cell(19, 9)], 1.0);
-        // A block only counts where it is nearer: the shadowed cells are those at a larger range than 5.52 m.
         let shadowed: usize = out.iter().filter(|&&v| v == 0.0).count();
-        assert!((5..=15).contains(&shadowed), "{shadowed} cells shadowed");
+        assert_eq!(shadowed, 8, "the cell, 4 behind it, 3 in the next row");
+        // A return in the ground slice alone blocks nothing.
+        let mut out_ground = vec![0.0; 200];
+        fs.visible_into(&ground_everywhere(), &mut out_ground);
+        assert!(out_ground.iter().all(|&v| v == 1.0));
     }
 
     #[test]
-    fn only_the_newest_sweep_blocks() {
-        let fs = FreeSpace::new(&input(), &FreeSpaceConfig { slices: 2, azimuth_bins: 1440 });
-        // Two samples of 4 channels: the first has its return in channel 3 (an older sweep), the second in 0.
+    fn only_the_newest_sweep_counts() {
+        let fs = two_slices(1440);
+        // Two samples of 4 channels ([t][z]: the newest sweep's ground and obstacle slices, then an older
+        // sweep's): the first has its obstacle in channel 3 (the older sweep), the second in channel 1.
         let mut lidar = vec![0.0f32; 2 * 4 * 200];
+        lidar[..200].fill(1.0);
+        lidar[800..1000].fill(1.0);
         lidar[3 * 200 + cell(15, 5)] = 1.0;
-        lidar[4 * 200 + cell(15, 5)] = 1.0;
+        lidar[800 + 200 + cell(15, 5)] = 1.0;
         let out = fs.batch(&lidar, 2);
         assert!(out[..200].iter().all(|&v| v == 1.0));
         assert_eq!(out[200 + cell(18, 5)], 0.0);
@@ -203,11 +250,11 @@ mod tests {
 
     #[test]
     fn a_wall_across_the_grid_hides_its_whole_far_side() {
-        let fs = FreeSpace::new(&input(), &FreeSpaceConfig { slices: 1, azimuth_bins: 360 });
-        let mut occ = vec![0.0f32; 200];
+        let fs = two_slices(360);
+        let mut occ = ground_everywhere();
         // A wall at x = 3.5 (column 13) from y = -5 to 5: everything at x > 4 is behind it.
         for iy in 0..10 {
-            occ[cell(13, iy)] = 1.0;
+            occ[200 + cell(13, iy)] = 1.0;
         }
         let mut out = vec![0.0; 200];
         fs.visible_into(&occ, &mut out);
@@ -224,9 +271,11 @@ mod tests {
     #[test]
     fn bad_values_are_refused() {
         let i = input();
-        assert!(FreeSpaceConfig { slices: 0, azimuth_bins: 1440 }.validate(&i).is_err());
-        assert!(FreeSpaceConfig { slices: 5, azimuth_bins: 1440 }.validate(&i).is_err());
-        assert!(FreeSpaceConfig { slices: 4, azimuth_bins: 4 }.validate(&i).is_err());
-        assert!(FreeSpaceConfig { slices: 4, azimuth_bins: 1440 }.validate(&i).is_ok());
+        let ok = FreeSpaceConfig { slices: 4, ground_slices: 1, azimuth_bins: 1440 };
+        assert!(ok.validate(&i).is_ok());
+        assert!(FreeSpaceConfig { slices: 0, ..ok }.validate(&i).is_err());
+        assert!(FreeSpaceConfig { slices: 5, ..ok }.validate(&i).is_err());
+        assert!(FreeSpaceConfig { ground_slices: 4, ..ok }.validate(&i).is_err());
+        assert!(FreeSpaceConfig { azimuth_bins: 4, ..ok }.validate(&i).is_err());
     }
 }
