@@ -270,11 +270,17 @@ pub fn add_rays(a: &AddRaysArgs) -> Result<()> {
     let command = command_line();
     let device = spagnn::Device::flex();
     let state = spagnn::checkpoint::add_sensor_rays(&a.checkpoint, &a.out, a.gain, &device, &command).context("adding the sensor-ray channels")?;
-    if let Ok(grid) = std::fs::read(a.checkpoint.join("grid.json")) {
-        spagnn::checkpoint::write_atomic(&a.out.join("grid.json"), &grid)?;
+    finish_widened("add-rays", &a.checkpoint, &a.out, &state, "3 more channels")
+}
+
+/// The rest of a widened checkpoint folder (`add-rays`, `add-free-space`): the source's grid.json and the loss
+/// curve; then one line saying what was done.
+fn finish_widened(what: &str, from: &Path, out: &Path, state: &spagnn::checkpoint::TrainState, reads: &str) -> Result<()> {
+    if let Ok(grid) = std::fs::read(from.join("grid.json")) {
+        spagnn::checkpoint::write_atomic(&out.join("grid.json"), &grid)?;
     }
-    loss_curve(&state.history, &a.out.join("loss_curve.png"))?;
-    eprintln!("add-rays: {} -> {} (iteration {}, weights sha256 {}): the LiDAR stem reads 3 more channels, with zero weights", a.checkpoint.display(), a.out.display(), state.iteration, &state.model_sha256[..12]);
+    loss_curve(&state.history, &out.join("loss_curve.png"))?;
+    eprintln!("{what}: {} -> {} (iteration {}, weights sha256 {}): the LiDAR stem reads {reads}, with zero weights", from.display(), out.display(), state.iteration, &state.model_sha256[..12]);
     Ok(())
 }
 
@@ -308,19 +314,8 @@ pub fn add_free_space(a: &AddFreeSpaceArgs) -> Result<()> {
     let fs = spagnn::config::FreeSpaceConfig { azimuth_bins: a.azimuth_bins, ..spagnn::config::FreeSpaceConfig::for_slices(slices) };
     let device = spagnn::Device::flex();
     let state = spagnn::checkpoint::add_free_space(&a.checkpoint, &a.out, fs, &device, &command).context("adding the free-space channel")?;
-    if let Some(grid) = grid {
-        spagnn::checkpoint::write_atomic(&a.out.join("grid.json"), &grid)?;
-    }
-    loss_curve(&state.history, &a.out.join("loss_curve.png"))?;
-    eprintln!(
-        "add-free-space: {} -> {} (iteration {}, weights sha256 {}): the LiDAR stem reads the free-space map of the newest sweep's {slices} height slices ({} azimuth bins), with zero weights",
-        a.checkpoint.display(),
-        a.out.display(),
-        state.iteration,
-        &state.model_sha256[..12],
-        a.azimuth_bins
-    );
-    Ok(())
+    let reads = format!("the free-space map of the newest sweep's {slices} height slices ({} azimuth bins)", a.azimuth_bins);
+    finish_widened("add-free-space", &a.checkpoint, &a.out, &state, &reads)
 }
 
 /// This process's command line as `state.json` records it (`harness ...`).

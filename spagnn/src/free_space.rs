@@ -97,8 +97,7 @@ impl FreeSpace {
                 let bin = ((azimuth / width) as usize).min(bins - 1);
                 // The footprint's half-diagonal seen from the centre's range; a cell the sensor is inside
                 // covers every bin.
-                let spread = (v * std::f64::consts::FRAC_1_SQRT_2).min(range);
-                let half_angle = if range > v { (spread / range).asin() } else { std::f64::consts::PI };
+                let half_angle = if range > v { (v * std::f64::consts::FRAC_1_SQRT_2 / range).asin() } else { std::f64::consts::PI };
                 let half = ((half_angle / width).ceil() as usize).min(bins / 2);
                 cells.push(CellRay { range: range as f32, bin: bin as u32, half: half as u32 });
             }
