@@ -60,12 +60,12 @@ impl ConvGn {
 
     /// `[b, cin, h, w]` -> `[b, cout, h / stride, w / stride]` (rounded up).
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        relu(self.norm.forward(self.conv.forward(x)))
+        relu(self.norm.forward(crate::kernels::conv2d(&self.conv, x)))
     }
 
     /// Without the ReLU.
     fn forward_linear(&self, x: Tensor<4>) -> Tensor<4> {
-        self.norm.forward(self.conv.forward(x))
+        self.norm.forward(crate::kernels::conv2d(&self.conv, x))
     }
 }
 

@@ -11,6 +11,7 @@
 //! - [`loss`]: the trajectory negative log-likelihood (bivariate Gaussian + Von Mises) with a stable log I0.
 //! - [`model`]: the whole model, its multi-task loss with scheduled sampling, inference.
 //! - [`train`], [`checkpoint`]: one Adam iteration at a time; checkpoint folders.
+//! - [`kernels`]: the convolution gradients on `flex` as two GEMMs (a burn backend extension).
 //! - [`compute`]: the burn backend the model runs on (`flex`; `libtorch`, `cuda`, `wgpu` behind features).
 
 pub mod backbone;
@@ -20,6 +21,7 @@ pub mod config;
 pub mod detect;
 pub mod e2e;
 pub mod free_space;
+pub mod kernels;
 pub mod loss;
 pub mod model;
 pub mod relational;

@@ -15,7 +15,6 @@
 
 use burn::config::Config;
 use burn::module::Module;
-use burn::tensor::ops::{GridSampleOptions, GridSamplePaddingMode, InterpolateMode};
 use burn::tensor::{Device, Tensor, TensorData};
 
 /// Configuration of [`Rroi`]: the region around each box and the feature map's geometry.
@@ -122,10 +121,8 @@ impl Rroi {
         let v = (y - self.y_min_m) * (2.0 / (h as f32 * self.cell_m)) - 1.0; // [b, n, out_h, out_w]
         let grid = Tensor::stack::<5>(vec![u, v], 4); // [b, n, out_h, out_w, 2]
         let grid = grid.reshape([b, n * self.out_h, self.out_w, 2]); // [b, n * out_h, out_w, 2]
-        let options = GridSampleOptions::new(InterpolateMode::Bilinear)
-            .with_padding_mode(GridSamplePaddingMode::Zeros)
-            .with_align_corners(false);
-        let sampled = features.grid_sample_2d(grid, options); // [b, c, n * out_h, out_w]
+        // `grid_sample_2d`, bilinear, zero padding, align_corners false (with a faster backward on flex).
+        let sampled = crate::kernels::grid_sample(features, grid); // [b, c, n * out_h, out_w]
         let sampled = sampled.reshape([b, c, n, self.out_h, self.out_w]); // [b, c, n, out_h, out_w]
         let sampled = sampled.swap_dims(1, 2); // [b, n, c, out_h, out_w]
         sampled.reshape([b * n, c, self.out_h, self.out_w]) // [b * n, c, out_h, out_w]

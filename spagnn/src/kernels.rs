@@ -1,0 +1,563 @@
+//! Convolution gradients for the `flex` backend as two large GEMMs, through a burn backend extension.
+//!
+//! burn-flex 0.22.1 computes a convolution's forward pass as a tiled im2col + GEMM, but takes the two
+//! gradients from burn's generic decompositions: the input gradient as a transposed convolution, and the
+//! weight gradient as a convolution of the input by the output gradient, whose "kernel" is the whole
+//! output map (one narrow, single-threaded GEMM per input channel, and near-scalar loops where there are
+//! few channels). Those two were the largest part of a training step's time (see `harness bench model`).
+//!
+//! Here, per sample, with `cols` the im2col matrix of the input (`[c_in k_h k_w, h_out w_out]`):
+//! - weight gradient: `dW += dY cols^T`, one GEMM of `[c_out, P] x [P, K]` accumulated over the batch in
+//!   order;
+//! - input gradient: `dcols = W^T dY`, one GEMM of `[K, c_out] x [c_out, P]`, then col2im, each input
+//!   channel's plane summed by one thread in a fixed order.
+//!
+//! Both GEMMs are gemm's (burn-flex's own), split over the output rows and columns only, so the sums run
+//! in the same order whatever the thread count: training stays bit-reproducible. The forward pass is
+//! burn-flex's own convolution, so inference is unchanged bit for bit.
+//!
+//! [`conv2d`] takes this path for bias-free, ungrouped, symmetrically padded convolutions on `flex`
+//! (every 3 x 3 and 1 x 1 convolution of the backbone and CNN_R), and [`Conv2d::forward`] otherwise.
+
+use burn::backend::autodiff::NodeId;
+use burn::backend::autodiff::checkpoint::base::Checkpointer;
+use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
+use burn::backend::autodiff::grads::Gradients;
+use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
+use burn::backend::flex::FlexTensor;
+use burn::backend::ops::{ConvOptions, FloatTensorOps, ModuleOps};
+use burn::backend::tensor::FloatTensor;
+use burn::backend::{Autodiff, Backend, DispatchDevice, Flex, backend_extension};
+use burn::nn::PaddingConfig2d;
+use burn::nn::conv::Conv2d;
+use burn::tensor::ops::{GridSampleOptions, GridSamplePaddingMode, InterpolateMode};
+use burn::tensor::{DType, Tensor, TensorData};
+use rayon::prelude::*;
+
+/// The extension: a bias-free 2-D convolution whose gradients are this module's GEMMs on `flex`.
+#[backend_extension(Flex, Autodiff)]
+pub trait ConvKernels: Backend {
+    /// `x` `[b, c_in, h, w]` convolved with `weight` `[c_out, c_in, k_h, k_w]`, no bias.
+    fn conv2d_gemm_grads(x: FloatTensor<Self>, weight: FloatTensor<Self>, options: ConvOptions<2>) -> FloatTensor<Self>;
+
+    /// `grid_sample_2d` of `features` `[b, c, h, w]` at `grid` `[b, h_out, w_out, 2]`: bilinear, zero padding,
+    /// `align_corners = false` (Rotated RoI Align's sampling).
+    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self>;
+}
+
+impl ConvKernels for Flex {
+    fn conv2d_gemm_grads(x: FloatTensor<Self>, weight: FloatTensor<Self>, options: ConvOptions<2>) -> FloatTensor<Self> {
+        Flex::conv2d(x, weight, None, options)
+    }
+
+    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self> {
+        Flex::float_grid_sample_2d(features, grid, sample_options())
+    }
+}
+
+impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
+    fn conv2d_gemm_grads(x: FloatTensor<Self>, weight: FloatTensor<Self>, options: ConvOptions<2>) -> FloatTensor<Self> {
+        #[derive(Debug)]
+        struct GemmConvBackward;
+
+        impl Backward<Flex, 2> for GemmConvBackward {
+            type State = (NodeId, NodeId, ConvOptions<2>);
+
+            fn backward(self, ops: Ops<Self::State, 2>, grads: &mut Gradients, checkpointer: &mut Checkpointer) {
+                let [node_x, node_w] = ops.parents;
+                let grad = grads.consume::<Flex>(&ops.node);
+                let (x_state, w_state, options) = ops.state;
+                let x: FlexTensor = checkpointer.retrieve_node_output(x_state);
+                let w: FlexTensor = checkpointer.retrieve_node_output(w_state);
+                if let Some(node) = node_x {
+                    grads.register::<Flex>(node.id, input_grad(&x, &w, &grad, &options));
+                }
+                if let Some(node) = node_w {
+                    grads.register::<Flex>(node.id, weight_grad(&x, &w, &grad, &options));
+                }
+            }
+        }
+
+        match GemmConvBackward.prepare::<C>([x.node(), weight.node()]).compute_bound().stateful() {
+            OpsKind::Tracked(mut prep) => {
+                let x_state = prep.checkpoint(&x);
+                let w_state = prep.checkpoint(&weight);
+                let out = Flex::conv2d(x.into_primitive(), weight.into_primitive(), None, options.clone());
+                prep.finish((x_state, w_state, options), out)
+            }
+            OpsKind::UnTracked(prep) => prep.finish(Flex::conv2d(x.into_primitive(), weight.into_primitive(), None, options)),
+        }
+    }
+
+    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self> {
+        #[derive(Debug)]
+        struct GridSampleBackward;
+
+        impl Backward<Flex, 2> for GridSampleBackward {
+            type State = (NodeId, NodeId);
+
+            fn backward(self, ops: Ops<Self::State, 2>, grads: &mut Gradients, checkpointer: &mut Checkpointer) {
+                let [node_features, node_grid] = ops.parents;
+                let grad = grads.consume::<Flex>(&ops.node);
+                let (features_state, grid_state) = ops.state;
+                let features: FlexTensor = checkpointer.retrieve_node_output(features_state);
+                let grid: FlexTensor = checkpointer.retrieve_node_output(grid_state);
+                let (d_features, d_grid) = grid_sample_backward(&features, &grid, &grad, node_features.is_some(), node_grid.is_some());
+                if let (Some(node), Some(d)) = (node_features, d_features) {
+                    grads.register::<Flex>(node.id, d);
+                }
+                if let (Some(node), Some(d)) = (node_grid, d_grid) {
+                    grads.register::<Flex>(node.id, d);
+                }
+            }
+        }
+
+        match GridSampleBackward.prepare::<C>([features.node(), grid.node()]).compute_bound().stateful() {
+            OpsKind::Tracked(mut prep) => {
+                let features_state = prep.checkpoint(&features);
+                let grid_state = prep.checkpoint(&grid);
+                let out = Flex::float_grid_sample_2d(features.into_primitive(), grid.into_primitive(), sample_options());
+                prep.finish((features_state, grid_state), out)
+            }
+            OpsKind::UnTracked(prep) => prep.finish(Flex::float_grid_sample_2d(features.into_primitive(), grid.into_primitive(), sample_options())),
+        }
+    }
+}
+
+/// Whether tensors on `device` compute on `flex` (with or without autodiff).
+pub fn is_flex(device: &burn::tensor::Device) -> bool {
+    matches!(device.as_dispatch().clone().inner(), DispatchDevice::Flex(_))
+}
+
+/// `INTERPLAY_FLEX_KERNELS=burn` turns this module off (burn's own gradients of convolutions and samples),
+/// for side-by-side timing.
+fn burn_grads() -> bool {
+    static OFF: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *OFF.get_or_init(|| std::env::var("INTERPLAY_FLEX_KERNELS").is_ok_and(|v| v == "burn"))
+}
+
+/// `conv.forward(x)`, with this module's gradients where they apply (see the module's documentation).
+pub fn conv2d(conv: &Conv2d, x: Tensor<4>) -> Tensor<4> {
+    // Explicit symmetric padding only (the model's); `Same` and `Valid` go to burn's own path.
+    let padding = match conv.padding {
+        PaddingConfig2d::Explicit(top, left, bottom, right) if top == bottom && left == right => [top, left],
+        _ => return conv.forward(x),
+    };
+    if conv.bias.is_some() || conv.groups != 1 || !is_flex(&x.device()) || burn_grads() {
+        return conv.forward(x);
+    }
+    let options = ConvOptions::new(conv.stride, padding, conv.dilation, 1);
+    let out = <burn::backend::Dispatch as ConvKernels>::conv2d_gemm_grads(x.into_dispatch(), conv.weight.val().into_dispatch(), options);
+    Tensor::from_dispatch(out)
+}
+
+/// Rotated RoI Align's sampling: bilinear, zero padding, `align_corners = false`.
+fn sample_options() -> GridSampleOptions {
+    GridSampleOptions::new(InterpolateMode::Bilinear).with_padding_mode(GridSamplePaddingMode::Zeros).with_align_corners(false)
+}
+
+/// `features.grid_sample_2d(grid, ...)` with [`sample_options`], with this module's backward on `flex`:
+/// the four taps of every sample point computed once and scattered per channel plane by one thread each, in
+/// place of burn's generic decomposition (about 40 recorded gathers, scatters and index computations).
+pub fn grid_sample(features: Tensor<4>, grid: Tensor<4>) -> Tensor<4> {
+    if !is_flex(&features.device()) || burn_grads() {
+        return features.grid_sample_2d(grid, sample_options());
+    }
+    let out = <burn::backend::Dispatch as ConvKernels>::grid_sample_bilinear(features.into_dispatch(), grid.into_dispatch());
+    Tensor::from_dispatch(out)
+}
+
+/// One bilinear tap: the flat index into a channel plane (or `None` outside the map) and its weight.
+type Tap = (Option<usize>, f64);
+
+/// The four taps of sample `(u, v)` (normalized coordinates) on an `h x w` plane, as burn-flex's forward
+/// computes them (in f64), with the derivatives of the sample's position in pixels by `u` and `v`.
+fn taps(u: f32, v: f32, h: usize, w: usize) -> ([Tap; 4], f64, f64) {
+    let px = (u as f64 + 1.0) * (w as f64) / 2.0 - 0.5;
+    let py = (v as f64 + 1.0) * (h as f64) / 2.0 - 0.5;
+    let (x0, y0) = (px.floor(), py.floor());
+    let (fx, fy) = (px - x0, py - y0);
+    let at = |x: f64, y: f64| -> Option<usize> {
+        (px.is_finite() && py.is_finite() && x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h).then(|| y as usize * w + x as usize)
+    };
+    (
+        [
+            (at(x0, y0), (1.0 - fx) * (1.0 - fy)),
+            (at(x0, y0 + 1.0), (1.0 - fx) * fy),
+            (at(x0 + 1.0, y0), fx * (1.0 - fy)),
+            (at(x0 + 1.0, y0 + 1.0), fx * fy),
+        ],
+        fx,
+        fy,
+    )
+}
+
+/// The gradients of the features and of the grid (each where asked for).
+fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTensor, want_features: bool, want_grid: bool) -> (Option<FlexTensor>, Option<FlexTensor>) {
+    let (fshape, gshape) = (dims(features), dims(grid));
+    if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || grad.dtype() != DType::F32 {
+        // Not this module's case (the model is f32): burn's generic backward, through its own autodiff.
+        return fallback_grid_sample_backward(features, grid, grad, want_features, want_grid);
+    }
+    let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
+    let p = gshape[1] * gshape[2];
+    let (features, grid, grad) = (f32_data(features), f32_data(grid), f32_data(grad));
+    let (fs, gs, ds) = (features.storage::<f32>(), grid.storage::<f32>(), grad.storage::<f32>());
+    let all_taps: Vec<([Tap; 4], f64, f64)> = (0..b * p).into_par_iter().map(|i| taps(gs[2 * i], gs[2 * i + 1], h, w)).collect();
+    let d_features = want_features.then(|| {
+        let mut d = vec![0.0f32; b * c * h * w];
+        d.par_chunks_mut(h * w).enumerate().for_each(|(bc, plane)| {
+            let bi = bc / c;
+            let g = &ds[bc * p..(bc + 1) * p];
+            for (j, (t, _, _)) in all_taps[bi * p..(bi + 1) * p].iter().enumerate() {
+                for &(idx, wt) in t {
+                    if let Some(idx) = idx {
+                        plane[idx] += (wt * g[j] as f64) as f32;
+                    }
+                }
+            }
+        });
+        FlexTensor::from_data(TensorData::new(d, fshape.clone()))
+    });
+    let d_grid = want_grid.then(|| {
+        let mut d = vec![0.0f32; b * p * 2];
+        d.par_chunks_mut(2).enumerate().for_each(|(i, out)| {
+            let (bi, j) = (i / p, i % p);
+            let (t, fx, fy) = &all_taps[i];
+            let (mut du, mut dv) = (0.0f64, 0.0f64);
+            for ci in 0..c {
+                let plane = &fs[(bi * c + ci) * h * w..(bi * c + ci + 1) * h * w];
+                let val = |k: usize| t[k].0.map_or(0.0, |idx| plane[idx] as f64);
+                let (v00, v01, v10, v11) = (val(0), val(1), val(2), val(3));
+                let g = ds[(bi * c + ci) * p + j] as f64;
+                du += g * ((v10 - v00) * (1.0 - fy) + (v11 - v01) * fy);
+                dv += g * ((v01 - v00) * (1.0 - fx) + (v11 - v10) * fx);
+            }
+            out[0] = (du * w as f64 / 2.0) as f32;
+            out[1] = (dv * h as f64 / 2.0) as f32;
+        });
+        FlexTensor::from_data(TensorData::new(d, gshape.clone()))
+    });
+    (d_features, d_grid)
+}
+
+/// burn's own gradients of `grid_sample_2d` (its generic decomposition differentiated by its autodiff).
+fn fallback_grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTensor, want_features: bool, want_grid: bool) -> (Option<FlexTensor>, Option<FlexTensor>) {
+    let device = burn::tensor::Device::flex().autodiff();
+    let lift = |t: &FlexTensor| Tensor::<4>::from_data(t.clone().into_data(), &device);
+    let (f, g) = (lift(features).require_grad(), lift(grid).require_grad());
+    let out = f.clone().grid_sample_2d(g.clone(), sample_options());
+    let grads = (out * lift(grad)).sum().backward();
+    let back = |t: Option<Tensor<4>>| t.map(|t| FlexTensor::from_data(t.into_data()));
+    (if want_features { back(f.grad(&grads)) } else { None }, if want_grid { back(g.grad(&grads)) } else { None })
+}
+
+/// The geometry of one convolution, from its tensors' shapes.
+#[derive(Debug, Clone, Copy)]
+struct Geometry {
+    batch: usize,
+    c_in: usize,
+    h: usize,
+    w: usize,
+    c_out: usize,
+    kh: usize,
+    kw: usize,
+    oh: usize,
+    ow: usize,
+    stride: [usize; 2],
+    pad: [usize; 2],
+    dil: [usize; 2],
+}
+
+impl Geometry {
+    fn new(x: &[usize], w: &[usize], dy: &[usize], options: &ConvOptions<2>) -> Self {
+        Self {
+            batch: x[0],
+            c_in: x[1],
+            h: x[2],
+            w: x[3],
+            c_out: w[0],
+            kh: w[2],
+            kw: w[3],
+            oh: dy[2],
+            ow: dy[3],
+            stride: options.stride,
+            pad: options.padding_begin(),
+            dil: options.dilation,
+        }
+    }
+
+    /// Rows of the im2col matrix.
+    fn k(&self) -> usize {
+        self.c_in * self.kh * self.kw
+    }
+
+    /// Columns of the im2col matrix: output positions.
+    fn p(&self) -> usize {
+        self.oh * self.ow
+    }
+
+    /// For kernel tap `k` along dimension 0 (rows) or 1 (columns): the output indices `lo..hi` that read
+    /// inside the input, and the input index of output index 0 (`o` reads `o * stride + offset`).
+    fn valid(&self, dim: usize, k: usize) -> (usize, usize, isize) {
+        let (s, size, out) = if dim == 0 { (self.stride[0], self.h, self.oh) } else { (self.stride[1], self.w, self.ow) };
+        let offset = (k * self.dil[dim]) as isize - self.pad[dim] as isize;
+        let lo = if offset >= 0 { 0 } else { (-offset as usize).div_ceil(s) };
+        let hi = if (size as isize) <= offset { 0 } else { ((size as isize - offset) as usize).div_ceil(s).min(out) };
+        (lo.min(hi), hi, offset)
+    }
+
+    /// Whether the im2col matrix is the input itself (1 x 1, stride 1, no padding).
+    fn identity_cols(&self) -> bool {
+        self.kh == 1 && self.kw == 1 && self.stride == [1, 1] && self.pad == [0, 0] && self.oh == self.h && self.ow == self.w
+    }
+}
+
+/// Whether this module's kernels take the convolution: f32, ungrouped, symmetric padding.
+fn supported(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOptions<2>) -> bool {
+    use burn::backend::TensorMetadata;
+    x.dtype() == DType::F32
+        && w.dtype() == DType::F32
+        && dy.dtype() == DType::F32
+        && options.groups == 1
+        && !options.is_asymmetric()
+        && x.shape().num_dims() == 4
+        && w.shape()[1] == x.shape()[1]
+}
+
+fn dims(t: &FlexTensor) -> Vec<usize> {
+    use burn::backend::TensorMetadata;
+    t.shape().to_vec()
+}
+
+fn f32_data(t: &FlexTensor) -> FlexTensor {
+    t.to_contiguous()
+}
+
+/// One sample's im2col matrix `[K, P]` into `cols`, each input channel's rows by one task.
+fn im2col(g: &Geometry, x: &[f32], cols: &mut [f32]) {
+    let p = g.p();
+    let plane = g.h * g.w;
+    cols.par_chunks_mut(g.kh * g.kw * p).enumerate().for_each(|(ci, rows)| {
+        let src = &x[ci * plane..(ci + 1) * plane];
+        for ky in 0..g.kh {
+            let (ylo, yhi, yoff) = g.valid(0, ky);
+            for kx in 0..g.kw {
+                let (xlo, xhi, xoff) = g.valid(1, kx);
+                let row = &mut rows[(ky * g.kw + kx) * p..(ky * g.kw + kx + 1) * p];
+                for oy in 0..g.oh {
+                    let out = &mut row[oy * g.ow..(oy + 1) * g.ow];
+                    if oy < ylo || oy >= yhi || xlo == xhi {
+                        out.fill(0.0);
+                        continue;
+                    }
+                    let line = &src[(oy as isize * g.stride[0] as isize + yoff) as usize * g.w..][..g.w];
+                    out[..xlo].fill(0.0);
+                    out[xhi..].fill(0.0);
+                    let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
+                    if g.stride[1] == 1 {
+                        out[xlo..xhi].copy_from_slice(&line[start..start + (xhi - xlo)]);
+                    } else {
+                        for (j, v) in out[xlo..xhi].iter_mut().enumerate() {
+                            *v = line[start + j * g.stride[1]];
+                        }
+                    }
+                }
+            }
+        }
+    });
+}
+
+/// `dst (m x n, row-major) (= or +=) lhs (m x k) * rhs (k x n)`, with explicit element strides.
+#[allow(clippy::too_many_arguments)]
+fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], accumulate: bool, lhs: &[f32], lhs_rs: usize, lhs_cs: usize, rhs: &[f32], rhs_rs: usize, rhs_cs: usize) {
+    assert!(dst.len() >= m * n);
+    assert!(m == 0 || k == 0 || (m - 1) * lhs_rs + (k - 1) * lhs_cs < lhs.len());
+    assert!(n == 0 || k == 0 || (k - 1) * rhs_rs + (n - 1) * rhs_cs < rhs.len());
+    // SAFETY: the asserts above keep every element gemm reads or writes inside the three slices, and `dst`
+    // does not alias the inputs (it is a separate `&mut`).
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            dst.as_mut_ptr(),
+            1,
+            n as isize,
+            accumulate,
+            lhs.as_ptr(),
+            lhs_cs as isize,
+            lhs_rs as isize,
+            rhs.as_ptr(),
+            rhs_cs as isize,
+            rhs_rs as isize,
+            1.0,
+            1.0,
+            false,
+            false,
+            false,
+            gemm::Parallelism::Rayon(0),
+        );
+    }
+}
+
+/// The weight gradient `[c_out, c_in, k_h, k_w]`: `sum_b dY_b cols_b^T`.
+fn weight_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOptions<2>) -> FlexTensor {
+    if !supported(x, w, dy, options) {
+        return Flex::conv2d_weight_backward(x.clone(), w.clone(), dy.clone(), options.clone());
+    }
+    let g = Geometry::new(&dims(x), &dims(w), &dims(dy), options);
+    let (x, dy) = (f32_data(x), f32_data(dy));
+    let (xs, dys) = (x.storage::<f32>(), dy.storage::<f32>());
+    let (k, p) = (g.k(), g.p());
+    let mut dw = vec![0.0f32; g.c_out * k];
+    let mut cols = if g.identity_cols() { Vec::new() } else { vec![0.0f32; k * p] };
+    for b in 0..g.batch {
+        let xb = &xs[b * g.c_in * g.h * g.w..(b + 1) * g.c_in * g.h * g.w];
+        let dyb = &dys[b * g.c_out * p..(b + 1) * g.c_out * p];
+        let colsb: &[f32] = if g.identity_cols() {
+            xb
+        } else {
+            im2col(&g, xb, &mut cols);
+            &cols
+        };
+        // dW (c_out x K) += dY_b (c_out x P) * cols_b^T (P x K); cols_b^T's (p, k) is cols_b[k * P + p].
+        gemm_into(g.c_out, k, p, &mut dw, b > 0, dyb, p, 1, colsb, 1, p);
+    }
+    FlexTensor::from_data(TensorData::new(dw, [g.c_out, g.c_in, g.kh, g.kw]))
+}
+
+/// The input gradient `[b, c_in, h, w]`: col2im of `W^T dY_b`.
+fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOptions<2>) -> FlexTensor {
+    if !supported(x, w, dy, options) {
+        return Flex::conv2d_x_backward(x.clone(), w.clone(), dy.clone(), options.clone());
+    }
+    let g = Geometry::new(&dims(x), &dims(w), &dims(dy), options);
+    let (w, dy) = (f32_data(w), f32_data(dy));
+    let (ws, dys) = (w.storage::<f32>(), dy.storage::<f32>());
+    let (k, p, plane) = (g.k(), g.p(), g.h * g.w);
+    let mut dx = vec![0.0f32; g.batch * g.c_in * plane];
+    let mut dcols = vec![0.0f32; k * p];
+    for b in 0..g.batch {
+        let dyb = &dys[b * g.c_out * p..(b + 1) * g.c_out * p];
+        let dxb = &mut dx[b * g.c_in * plane..(b + 1) * g.c_in * plane];
+        if g.identity_cols() {
+            // dX_b (c_in x P) = W^T (c_in x c_out) * dY_b; W^T's (ci, co) is W[co * c_in + ci].
+            gemm_into(g.c_in, p, g.c_out, dxb, false, ws, 1, k, dyb, p, 1);
+            continue;
+        }
+        gemm_into(k, p, g.c_out, &mut dcols, false, ws, 1, k, dyb, p, 1);
+        let dcols = &dcols;
+        // col2im: each input channel's plane by one task, its taps and rows in a fixed order.
+        dxb.par_chunks_mut(plane).enumerate().for_each(|(ci, out)| {
+            for ky in 0..g.kh {
+                let (ylo, yhi, yoff) = g.valid(0, ky);
+                for kx in 0..g.kw {
+                    let (xlo, xhi, xoff) = g.valid(1, kx);
+                    let row = &dcols[((ci * g.kh + ky) * g.kw + kx) * p..][..p];
+                    for oy in ylo..yhi {
+                        let iy = (oy as isize * g.stride[0] as isize + yoff) as usize;
+                        let line = &mut out[iy * g.w..(iy + 1) * g.w];
+                        let src = &row[oy * g.ow + xlo..oy * g.ow + xhi];
+                        let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
+                        for (j, v) in src.iter().enumerate() {
+                            line[start + j * g.stride[1]] += v;
+                        }
+                    }
+                }
+            }
+        });
+    }
+    FlexTensor::from_data(TensorData::new(dx, [g.batch, g.c_in, g.h, g.w]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::backend::TensorMetadata;
+    use burn::nn::conv::Conv2dConfig;
+    use burn::tensor::{Device, Distribution};
+
+    fn random(shape: [usize; 4], seed: u64) -> FlexTensor {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let n = shape.iter().product();
+        let v: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+        FlexTensor::from_data(TensorData::new(v, shape))
+    }
+
+    fn max_diff(a: &FlexTensor, b: &FlexTensor) -> f32 {
+        assert_eq!(a.shape(), b.shape());
+        let (a, b) = (a.to_contiguous(), b.to_contiguous());
+        a.storage::<f32>().iter().zip(b.storage::<f32>()).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+    }
+
+    /// Both gradients equal burn-flex's own (generic) ones, for the kernel sizes, strides, paddings and
+    /// odd map sizes the model uses, and a dilated case.
+    #[test]
+    fn gradients_match_burn_flex() {
+        let cases: [([usize; 4], [usize; 4], [usize; 2], [usize; 2], [usize; 2]); 6] = [
+            ([2, 3, 9, 11], [5, 3, 3, 3], [1, 1], [1, 1], [1, 1]),
+            ([2, 4, 9, 11], [6, 4, 3, 3], [2, 2], [1, 1], [1, 1]),
+            ([1, 4, 8, 7], [3, 4, 1, 1], [1, 1], [0, 0], [1, 1]),
+            ([2, 4, 9, 7], [3, 4, 1, 1], [2, 2], [0, 0], [1, 1]),
+            ([1, 2, 10, 9], [3, 2, 3, 3], [1, 2], [2, 1], [2, 1]),
+            ([3, 5, 6, 6], [4, 5, 3, 3], [2, 1], [0, 1], [1, 1]),
+        ];
+        for (i, (xs, wsh, stride, pad, dil)) in cases.into_iter().enumerate() {
+            let options = ConvOptions::new(stride, pad, dil, 1);
+            let x = random(xs, 1 + i as u64);
+            let w = random(wsh, 100 + i as u64);
+            let y = Flex::conv2d(x.clone(), w.clone(), None, options.clone());
+            let dy = random(y.shape().dims(), 200 + i as u64);
+            assert!(supported(&x, &w, &dy, &options), "case {i} takes this module's path");
+            let dx_ref = Flex::conv2d_x_backward(x.clone(), w.clone(), dy.clone(), options.clone());
+            let dw_ref = Flex::conv2d_weight_backward(x.clone(), w.clone(), dy.clone(), options.clone());
+            let dx = input_grad(&x, &w, &dy, &options);
+            let dw = weight_grad(&x, &w, &dy, &options);
+            assert!(max_diff(&dx, &dx_ref) < 1e-4, "case {i}: input gradient off by {}", max_diff(&dx, &dx_ref));
+            assert!(max_diff(&dw, &dw_ref) < 1e-4, "case {i}: weight gradient off by {}", max_diff(&dw, &dw_ref));
+        }
+    }
+
+    /// The sampling's gradients (of the features and of the grid) equal burn's own, with points inside,
+    /// on the border and outside the map; its forward is burn-flex's, bit for bit.
+    #[test]
+    fn grid_sample_matches_burn() {
+        let device = Device::flex().autodiff();
+        let features = Tensor::<4>::random([2, 3, 6, 9], Distribution::Uniform(-1.0, 1.0), &device).require_grad();
+        // Normalized coordinates from -1.3 to 1.3: some samples fall partly or wholly outside the map.
+        let grid = Tensor::<4>::random([2, 4, 5, 2], Distribution::Uniform(-1.3, 1.3), &device).require_grad();
+        let ours = grid_sample(features.clone(), grid.clone());
+        let theirs = features.clone().grid_sample_2d(grid.clone(), sample_options());
+        let inference = features.clone().inner().grid_sample_2d(grid.clone().inner(), sample_options());
+        assert_eq!(ours.clone().inner().into_data(), inference.into_data(), "the forward pass is burn-flex's own");
+        let weights = Tensor::<4>::random(ours.dims(), Distribution::Uniform(-1.0, 1.0), &device);
+        let g_ours = (ours * weights.clone()).sum().backward();
+        let g_theirs = (theirs * weights).sum().backward();
+        let close = |a: Tensor<4>, b: Tensor<4>| (a - b).abs().max().into_scalar::<f32>();
+        let df = close(features.grad(&g_ours).expect("features"), features.grad(&g_theirs).expect("features"));
+        let dg = close(grid.grad(&g_ours).expect("grid"), grid.grad(&g_theirs).expect("grid"));
+        assert!(df < 1e-5 && dg < 1e-4, "features {df}, grid {dg}");
+    }
+
+    /// Through the whole autodiff path: the module's forward is burn's bit for bit, and the gradients of a
+    /// loss reach the input and the weight as burn's own convolution gives them.
+    #[test]
+    fn autodiff_path_matches_conv2d_forward() {
+        let device = Device::flex().autodiff();
+        let conv = Conv2dConfig::new([3, 4], [3, 3]).with_stride([2, 2]).with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1)).with_bias(false).init(&device);
+        let x = Tensor::<4>::random([2, 3, 9, 10], Distribution::Uniform(-1.0, 1.0), &device).require_grad();
+        let ours = conv2d(&conv, x.clone());
+        let theirs = conv.forward(x.clone());
+        assert_eq!(ours.clone().into_data(), theirs.clone().into_data(), "the forward pass is burn-flex's own");
+        let weights = Tensor::<4>::random(ours.dims(), Distribution::Uniform(-1.0, 1.0), &device);
+        let g_ours = (ours * weights.clone()).sum().backward();
+        let g_theirs = (theirs * weights).sum().backward();
+        let close = |a: Tensor<4>, b: Tensor<4>| (a - b).abs().max().into_scalar::<f32>();
+        let dx = close(x.grad(&g_ours).expect("x grad"), x.grad(&g_theirs).expect("x grad"));
+        let dw = close(conv.weight.grad(&g_ours).expect("w grad"), conv.weight.grad(&g_theirs).expect("w grad"));
+        assert!(dx < 1e-5 && dw < 1e-4, "input {dx}, weight {dw}");
+        assert!(is_flex(&device) && is_flex(&Device::flex()));
+    }
+}
