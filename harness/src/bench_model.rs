@@ -72,6 +72,8 @@ fn median_ms(mut f: impl FnMut(), warmup: usize, iters: usize) -> f64 {
 struct Side {
     params: usize,
     forward_ms: f64,
+    /// The forward's parts (ours only): input tensors, backbone + header, second stage, ms.
+    split: Option<[f64; 3]>,
     train_ms: f64,
 }
 
@@ -92,6 +94,31 @@ fn ours(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize, device: 
         warmup,
         iters,
     );
+    // Where the forward's time goes: the input tensors, backbone + header, the second stage.
+    let (lidar, map) = Spagnn::input_tensors(cfg, &[&s.input], &device);
+    let input_ms = median_ms(
+        || {
+            let (l, m) = Spagnn::input_tensors(cfg, &[&s.input], &device);
+            let _ = (l.into_data(), m.into_data());
+        },
+        warmup,
+        iters,
+    );
+    let header_ms = median_ms(
+        || {
+            let _ = model.header(lidar.clone(), map.clone()).features.into_data();
+        },
+        warmup,
+        iters,
+    );
+    let features = model.header(lidar, map).features;
+    let second_ms = median_ms(
+        || {
+            let _ = model.forecast_states(features.clone(), &boxes).into_data();
+        },
+        warmup,
+        iters,
+    );
     let mut trainer = Trainer::new(cfg.clone(), &device);
     let train_ms = median_ms(
         || {
@@ -100,7 +127,7 @@ fn ours(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize, device: 
         warmup,
         iters,
     );
-    Side { params, forward_ms, train_ms }
+    Side { params, forward_ms, train_ms, split: Some([input_ms, header_ms, second_ms]) }
 }
 
 fn peer(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize) -> Result<(Side, String)> {
@@ -124,7 +151,7 @@ fn peer(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize) -> Resul
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).with_context(|| format!("{}: not one JSON line: {}", script.display(), String::from_utf8_lossy(&out.stdout)))?;
     let num = |k: &str| v.get(k).and_then(serde_json::Value::as_f64).with_context(|| format!("{}: no '{k}'", script.display()));
     let torch = v.get("torch").and_then(serde_json::Value::as_str).unwrap_or("?").to_string();
-    Ok((Side { params: num("params")? as usize, forward_ms: num("forward_ms")?, train_ms: num("train_step_ms")? }, torch))
+    Ok((Side { params: num("params")? as usize, forward_ms: num("forward_ms")?, train_ms: num("train_step_ms")?, split: None }, torch))
 }
 
 /// `harness bench model`.
@@ -143,6 +170,9 @@ pub fn bench_model(presets: &[String], variant: &str, actors: usize, warmup: usi
         cfg.variant = variant;
         let o = ours(&cfg, actors, warmup, iters, &device);
         println!("  {p:<6} burn {:<8} params {:>10}  forward {:>8.1} ms  train step {:>8.1} ms", compute.name(), o.params, o.forward_ms, o.train_ms);
+        if let Some([input, header, second]) = o.split {
+            println!("  {p:<6} burn forward, each part timed alone: input tensors {input:.1} ms, backbone + header {header:.1} ms, second stage {second:.1} ms");
+        }
         if no_peer {
             continue;
         }

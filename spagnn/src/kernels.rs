@@ -1,23 +1,34 @@
-//! Convolution gradients for the `flex` backend as two large GEMMs, through a burn backend extension.
+//! Faster CPU kernels for the `flex` backend, through a burn backend extension: the model's convolutions
+//! (forward and both gradients) as large GEMMs, and the backward pass of Rotated RoI Align's sampling.
 //!
-//! burn-flex 0.22.1 computes a convolution's forward pass as a tiled im2col + GEMM, but takes the two
-//! gradients from burn's generic decompositions: the input gradient as a transposed convolution, and the
-//! weight gradient as a convolution of the input by the output gradient, whose "kernel" is the whole
-//! output map (one narrow, single-threaded GEMM per input channel, and near-scalar loops where there are
-//! few channels). Those two were the largest part of a training step's time (see `harness bench model`).
+//! burn-flex 0.22.1 runs a convolution's forward pass as a tiled im2col + GEMM with many small GEMM calls,
+//! and takes the two gradients from burn's generic decompositions: the input gradient as a transposed
+//! convolution, and the weight gradient as a convolution of the input by the output gradient, whose
+//! "kernel" is the whole output map (one narrow, single-threaded GEMM per input channel, and near-scalar
+//! loops where there are few channels). Its `grid_sample_2d` has no backward of its own, so under autodiff
+//! burn records its generic decomposition (about 40 gathers, scatters and index computations).
 //!
 //! Here, per sample, with `cols` the im2col matrix of the input (`[c_in k_h k_w, h_out w_out]`):
+//! - forward: `Y = W cols`, one GEMM of `[c_out, K] x [K, P]`;
 //! - weight gradient: `dW += dY cols^T`, one GEMM of `[c_out, P] x [P, K]` accumulated over the batch in
 //!   order;
 //! - input gradient: `dcols = W^T dY`, one GEMM of `[K, c_out] x [c_out, P]`, then col2im, each input
-//!   channel's plane summed by one thread in a fixed order.
+//!   channel's plane summed by one thread in a fixed order;
+//! - the samples' im2col matrices side by side, so that one GEMM serves every sample (the second stage's
+//!   twenty small regions as much as the backbone's two samples), within a 64 MB budget.
 //!
-//! Both GEMMs are gemm's (burn-flex's own), split over the output rows and columns only, so the sums run
-//! in the same order whatever the thread count: training stays bit-reproducible. The forward pass is
-//! burn-flex's own convolution, so inference is unchanged bit for bit.
+//! The GEMMs are gemm's (burn-flex's own), split over the output rows and columns only, so every sum runs
+//! in the same order whatever the thread count: results stay bit-reproducible, and equal across thread
+//! counts (tested). They differ from burn-flex's own convolution by float rounding (a few 1e-6).
 //!
-//! [`conv2d`] takes this path for bias-free, ungrouped, symmetrically padded convolutions on `flex`
-//! (every 3 x 3 and 1 x 1 convolution of the backbone and CNN_R), and [`Conv2d::forward`] otherwise.
+//! The sampling computes each sample point's four bilinear taps once; forward, each (sample, channel) plane
+//! is one task, with burn-flex's own arithmetic (the same bits, where burn-flex runs one thread); backward,
+//! the features' gradient is scattered per plane, one task a plane.
+//!
+//! [`conv2d`] takes this path for bias-free, ungrouped, explicitly and symmetrically padded convolutions
+//! on `flex` (every 3 x 3 and 1 x 1 convolution of the backbone and CNN_R), and [`Conv2d::forward`]
+//! otherwise; [`grid_sample`] for every sampling on `flex`. `INTERPLAY_FLEX_KERNELS=burn` turns both off,
+//! for side-by-side timing (`harness bench model`).
 
 use burn::backend::autodiff::NodeId;
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
@@ -47,11 +58,11 @@ pub trait ConvKernels: Backend {
 
 impl ConvKernels for Flex {
     fn conv2d_gemm_grads(x: FloatTensor<Self>, weight: FloatTensor<Self>, options: ConvOptions<2>) -> FloatTensor<Self> {
-        Flex::conv2d(x, weight, None, options)
+        conv_forward(x, weight, options)
     }
 
     fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self> {
-        Flex::float_grid_sample_2d(features, grid, sample_options())
+        grid_sample_forward(features, grid)
     }
 }
 
@@ -82,10 +93,10 @@ impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
             OpsKind::Tracked(mut prep) => {
                 let x_state = prep.checkpoint(&x);
                 let w_state = prep.checkpoint(&weight);
-                let out = Flex::conv2d(x.into_primitive(), weight.into_primitive(), None, options.clone());
+                let out = conv_forward(x.into_primitive(), weight.into_primitive(), options.clone());
                 prep.finish((x_state, w_state, options), out)
             }
-            OpsKind::UnTracked(prep) => prep.finish(Flex::conv2d(x.into_primitive(), weight.into_primitive(), None, options)),
+            OpsKind::UnTracked(prep) => prep.finish(conv_forward(x.into_primitive(), weight.into_primitive(), options)),
         }
     }
 
@@ -116,10 +127,10 @@ impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
             OpsKind::Tracked(mut prep) => {
                 let features_state = prep.checkpoint(&features);
                 let grid_state = prep.checkpoint(&grid);
-                let out = Flex::float_grid_sample_2d(features.into_primitive(), grid.into_primitive(), sample_options());
+                let out = grid_sample_forward(features.into_primitive(), grid.into_primitive());
                 prep.finish((features_state, grid_state), out)
             }
-            OpsKind::UnTracked(prep) => prep.finish(Flex::float_grid_sample_2d(features.into_primitive(), grid.into_primitive(), sample_options())),
+            OpsKind::UnTracked(prep) => prep.finish(grid_sample_forward(features.into_primitive(), grid.into_primitive())),
         }
     }
 }
@@ -190,6 +201,29 @@ fn taps(u: f32, v: f32, h: usize, w: usize) -> ([Tap; 4], f64, f64) {
         fx,
         fy,
     )
+}
+
+/// The sampling, one task per (sample, channel) plane, from taps computed once per point: the same
+/// arithmetic as burn-flex's (single-threaded) `grid_sample_2d`, so the same bits.
+fn grid_sample_forward(features: FlexTensor, grid: FlexTensor) -> FlexTensor {
+    let (fshape, gshape) = (dims(&features), dims(&grid));
+    if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || fshape.len() != 4 || gshape.len() != 4 || gshape[3] != 2 || fshape[0] != gshape[0] {
+        return Flex::float_grid_sample_2d(features, grid, sample_options());
+    }
+    let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
+    let p = gshape[1] * gshape[2];
+    let (features, grid) = (f32_data(&features), f32_data(&grid));
+    let (fs, gs) = (features.storage::<f32>(), grid.storage::<f32>());
+    let all_taps: Vec<([Tap; 4], f64, f64)> = (0..b * p).into_par_iter().map(|i| taps(gs[2 * i], gs[2 * i + 1], h, w)).collect();
+    let mut out = vec![0.0f32; b * c * p];
+    out.par_chunks_mut(p).enumerate().for_each(|(bc, o)| {
+        let plane = &fs[bc * h * w..(bc + 1) * h * w];
+        for (v, (t, _, _)) in o.iter_mut().zip(&all_taps[(bc / c) * p..(bc / c + 1) * p]) {
+            let read = |k: usize| t[k].0.map_or(0.0, |idx| plane[idx] as f64);
+            *v = (read(0) * t[0].1 + read(1) * t[1].1 + read(2) * t[2].1 + read(3) * t[3].1) as f32;
+        }
+    });
+    FlexTensor::from_data(TensorData::new(out, [b, c, gshape[1], gshape[2]]))
 }
 
 /// The gradients of the features and of the grid (each where asked for).
@@ -299,17 +333,13 @@ impl Geometry {
 
     /// For kernel tap `k` along dimension 0 (rows) or 1 (columns): the output indices `lo..hi` that read
     /// inside the input, and the input index of output index 0 (`o` reads `o * stride + offset`).
+    #[inline]
     fn valid(&self, dim: usize, k: usize) -> (usize, usize, isize) {
         let (s, size, out) = if dim == 0 { (self.stride[0], self.h, self.oh) } else { (self.stride[1], self.w, self.ow) };
         let offset = (k * self.dil[dim]) as isize - self.pad[dim] as isize;
         let lo = if offset >= 0 { 0 } else { (-offset as usize).div_ceil(s) };
         let hi = if (size as isize) <= offset { 0 } else { ((size as isize - offset) as usize).div_ceil(s).min(out) };
         (lo.min(hi), hi, offset)
-    }
-
-    /// Whether the im2col matrix is the input itself (1 x 1, stride 1, no padding).
-    fn identity_cols(&self) -> bool {
-        self.kh == 1 && self.kw == 1 && self.stride == [1, 1] && self.pad == [0, 0] && self.oh == self.h && self.ow == self.w
     }
 }
 
@@ -333,43 +363,106 @@ fn dims(t: &FlexTensor) -> Vec<usize> {
 fn f32_data(t: &FlexTensor) -> FlexTensor {
     t.to_contiguous()
 }
+/// Samples are taken together (their im2col matrices side by side, one GEMM for all) while their columns
+/// hold at most this many floats (64 MB); beyond, one sample at a time.
+const COLS_BUDGET: usize = 1 << 24;
 
-/// One sample's im2col matrix `[K, P]` into `cols`, each input channel's rows by one task.
-fn im2col(g: &Geometry, x: &[f32], cols: &mut [f32]) {
-    let p = g.p();
-    let plane = g.h * g.w;
-    cols.par_chunks_mut(g.kh * g.kw * p).enumerate().for_each(|(ci, rows)| {
-        let src = &x[ci * plane..(ci + 1) * plane];
-        for ky in 0..g.kh {
-            let (ylo, yhi, yoff) = g.valid(0, ky);
-            for kx in 0..g.kw {
-                let (xlo, xhi, xoff) = g.valid(1, kx);
-                let row = &mut rows[(ky * g.kw + kx) * p..(ky * g.kw + kx + 1) * p];
-                for oy in 0..g.oh {
-                    let out = &mut row[oy * g.ow..(oy + 1) * g.ow];
-                    if oy < ylo || oy >= yhi || xlo == xhi {
-                        out.fill(0.0);
-                        continue;
-                    }
-                    let line = &src[(oy as isize * g.stride[0] as isize + yoff) as usize * g.w..][..g.w];
-                    out[..xlo].fill(0.0);
-                    out[xhi..].fill(0.0);
-                    let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
-                    if g.stride[1] == 1 {
-                        out[xlo..xhi].copy_from_slice(&line[start..start + (xhi - xlo)]);
-                    } else {
-                        for (j, v) in out[xlo..xhi].iter_mut().enumerate() {
-                            *v = line[start + j * g.stride[1]];
-                        }
-                    }
-                }
-            }
+#[cfg(test)]
+thread_local! {
+    /// The budget in this thread's kernels (tests set a small one to take the one-sample-a-time path).
+    static BUDGET: std::cell::Cell<usize> = const { std::cell::Cell::new(COLS_BUDGET) };
+}
+
+fn cols_budget() -> usize {
+    #[cfg(test)]
+    return BUDGET.with(|b| b.get());
+    #[cfg(not(test))]
+    COLS_BUDGET
+}
+
+/// The samples of one GEMM: `b0..b1`, their columns `n = (b1 - b0) P`.
+fn sample_chunks(g: &Geometry) -> impl Iterator<Item = (usize, usize)> {
+    let per = (cols_budget() / (g.k() * g.p()).max(1)).clamp(1, g.batch.max(1));
+    let batch = g.batch;
+    (0..batch.div_ceil(per)).map(move |i| (i * per, ((i + 1) * per).min(batch)))
+}
+
+/// The im2col matrix `[K, n]` of samples `b0..b1` of `x` into `cols`: row `(ci, ky, kx)`, column
+/// `(b - b0) P + p`. Each input channel's rows are one task.
+fn im2col(g: &Geometry, x: &[f32], (b0, b1): (usize, usize), cols: &mut [f32]) {
+    let (p, plane) = (g.p(), g.h * g.w);
+    let n = (b1 - b0) * p;
+    cols.par_chunks_mut(g.kh * g.kw * n).enumerate().for_each(|(ci, rows)| {
+        for b in b0..b1 {
+            im2col_channel(g, &x[(b * g.c_in + ci) * plane..][..plane], rows, n, (b - b0) * p);
         }
     });
 }
 
-/// `dst (m x n, row-major) (= or +=) lhs (m x k) * rhs (k x n)`, with explicit element strides.
-#[allow(clippy::too_many_arguments)]
+/// One input channel's `k_h k_w` rows of one sample: row `r` at `rows[r * n + offset..][..P]`.
+fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize) {
+    let p = g.p();
+    for ky in 0..g.kh {
+        let (ylo, yhi, yoff) = g.valid(0, ky);
+        for kx in 0..g.kw {
+            let (xlo, xhi, xoff) = g.valid(1, kx);
+            let row = &mut rows[(ky * g.kw + kx) * n + offset..][..p];
+            for oy in 0..g.oh {
+                let out = &mut row[oy * g.ow..(oy + 1) * g.ow];
+                if oy < ylo || oy >= yhi || xlo == xhi {
+                    out.fill(0.0);
+                    continue;
+                }
+                let line = &src[(oy as isize * g.stride[0] as isize + yoff) as usize * g.w..][..g.w];
+                out[..xlo].fill(0.0);
+                out[xhi..].fill(0.0);
+                let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
+                if g.stride[1] == 1 {
+                    out[xlo..xhi].copy_from_slice(&line[start..start + (xhi - xlo)]);
+                } else {
+                    for (j, v) in out[xlo..xhi].iter_mut().enumerate() {
+                        *v = line[start + j * g.stride[1]];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// col2im of one input channel of one sample: its `k_h k_w` rows (at `rows[r * n + offset..][..P]`) added
+/// into its plane, in a fixed order.
+fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, out: &mut [f32]) {
+    let p = g.p();
+    for ky in 0..g.kh {
+        let (ylo, yhi, yoff) = g.valid(0, ky);
+        for kx in 0..g.kw {
+            let (xlo, xhi, xoff) = g.valid(1, kx);
+            let row = &rows[(ky * g.kw + kx) * n + offset..][..p];
+            for oy in ylo..yhi {
+                let iy = (oy as isize * g.stride[0] as isize + yoff) as usize;
+                let line = &mut out[iy * g.w..(iy + 1) * g.w];
+                let src = &row[oy * g.ow + xlo..oy * g.ow + xhi];
+                let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
+                for (j, v) in src.iter().enumerate() {
+                    line[start + j * g.stride[1]] += v;
+                }
+            }
+        }
+    }
+}
+
+/// `[b, c, P]` samples `b0..b1` as `[c, n]` (sample after sample along the columns).
+fn to_columns(t: &[f32], c: usize, p: usize, (b0, b1): (usize, usize)) -> Vec<f32> {
+    let n = (b1 - b0) * p;
+    let mut out = vec![0.0f32; c * n];
+    out.par_chunks_mut(n).enumerate().for_each(|(ci, row)| {
+        for b in b0..b1 {
+            row[(b - b0) * p..(b - b0 + 1) * p].copy_from_slice(&t[(b * c + ci) * p..][..p]);
+        }
+    });
+    out
+}
+
 fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], accumulate: bool, lhs: &[f32], lhs_rs: usize, lhs_cs: usize, rhs: &[f32], rhs_rs: usize, rhs_cs: usize) {
     assert!(dst.len() >= m * n);
     assert!(m == 0 || k == 0 || (m - 1) * lhs_rs + (k - 1) * lhs_cs < lhs.len());
@@ -401,7 +494,43 @@ fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], accumulate: bool, lh
     }
 }
 
-/// The weight gradient `[c_out, c_in, k_h, k_w]`: `sum_b dY_b cols_b^T`.
+/// The forward pass: [`forward_gemm`] where it applies, else burn-flex's own convolution.
+fn conv_forward(x: FlexTensor, w: FlexTensor, options: ConvOptions<2>) -> FlexTensor {
+    if x.dtype() == DType::F32 && w.dtype() == DType::F32 && options.groups == 1 && !options.is_asymmetric() && dims(&w)[1] == dims(&x)[1] {
+        forward_gemm(&x, &w, &options)
+    } else {
+        Flex::conv2d(x, w, None, options)
+    }
+}
+
+/// The convolution itself, `y_b = W cols_b` per sample (no bias), `[b, c_out, h_out, w_out]`.
+/// The convolution itself, `Y = W cols` (no bias), `[b, c_out, h_out, w_out]`.
+pub fn forward_gemm(x: &FlexTensor, w: &FlexTensor, options: &ConvOptions<2>) -> FlexTensor {
+    let (xd, wd) = (dims(x), dims(w));
+    let out = |size: usize, k: usize, dim: usize| (size + 2 * options.padding_begin()[dim] - options.dilation[dim] * (k - 1) - 1) / options.stride[dim] + 1;
+    let (oh, ow) = (out(xd[2], wd[2], 0), out(xd[3], wd[3], 1));
+    let g = Geometry::new(&xd, &wd, &[xd[0], wd[0], oh, ow], options);
+    let (x, w) = (f32_data(x), f32_data(w));
+    let (xs, ws) = (x.storage::<f32>(), w.storage::<f32>());
+    let (k, p) = (g.k(), g.p());
+    let mut y = vec![0.0f32; g.batch * g.c_out * p];
+    let (mut cols, mut yc) = (Vec::new(), Vec::new());
+    for chunk in sample_chunks(&g) {
+        let n = (chunk.1 - chunk.0) * p;
+        cols.resize(k * n, 0.0);
+        im2col(&g, xs, chunk, &mut cols);
+        yc.resize(g.c_out * n, 0.0);
+        gemm_into(g.c_out, n, k, &mut yc, false, ws, k, 1, &cols, n, 1);
+        // [c_out, n] -> the samples' [c_out, P] blocks.
+        y[chunk.0 * g.c_out * p..chunk.1 * g.c_out * p].par_chunks_mut(p).enumerate().for_each(|(i, dst)| {
+            let (b, co) = (i / g.c_out, i % g.c_out);
+            dst.copy_from_slice(&yc[co * n + b * p..][..p]);
+        });
+    }
+    FlexTensor::from_data(TensorData::new(y, [g.batch, g.c_out, oh, ow]))
+}
+
+/// The weight gradient `[c_out, c_in, k_h, k_w]`: `dY cols^T` over every sample's columns.
 fn weight_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOptions<2>) -> FlexTensor {
     if !supported(x, w, dy, options) {
         return Flex::conv2d_weight_backward(x.clone(), w.clone(), dy.clone(), options.clone());
@@ -411,23 +540,19 @@ fn weight_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOp
     let (xs, dys) = (x.storage::<f32>(), dy.storage::<f32>());
     let (k, p) = (g.k(), g.p());
     let mut dw = vec![0.0f32; g.c_out * k];
-    let mut cols = if g.identity_cols() { Vec::new() } else { vec![0.0f32; k * p] };
-    for b in 0..g.batch {
-        let xb = &xs[b * g.c_in * g.h * g.w..(b + 1) * g.c_in * g.h * g.w];
-        let dyb = &dys[b * g.c_out * p..(b + 1) * g.c_out * p];
-        let colsb: &[f32] = if g.identity_cols() {
-            xb
-        } else {
-            im2col(&g, xb, &mut cols);
-            &cols
-        };
-        // dW (c_out x K) += dY_b (c_out x P) * cols_b^T (P x K); cols_b^T's (p, k) is cols_b[k * P + p].
-        gemm_into(g.c_out, k, p, &mut dw, b > 0, dyb, p, 1, colsb, 1, p);
+    let mut cols = Vec::new();
+    for (i, chunk) in sample_chunks(&g).enumerate() {
+        let n = (chunk.1 - chunk.0) * p;
+        cols.resize(k * n, 0.0);
+        im2col(&g, xs, chunk, &mut cols);
+        let dyc = to_columns(dys, g.c_out, p, chunk);
+        // dW (c_out x K) (+)= dY (c_out x n) * cols^T (n x K); cols^T's (j, k) is cols[k * n + j].
+        gemm_into(g.c_out, k, n, &mut dw, i > 0, &dyc, n, 1, &cols, 1, n);
     }
     FlexTensor::from_data(TensorData::new(dw, [g.c_out, g.c_in, g.kh, g.kw]))
 }
 
-/// The input gradient `[b, c_in, h, w]`: col2im of `W^T dY_b`.
+/// The input gradient `[b, c_in, h, w]`: col2im of `W^T dY`.
 fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOptions<2>) -> FlexTensor {
     if !supported(x, w, dy, options) {
         return Flex::conv2d_x_backward(x.clone(), w.clone(), dy.clone(), options.clone());
@@ -436,36 +561,20 @@ fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOpt
     let (w, dy) = (f32_data(w), f32_data(dy));
     let (ws, dys) = (w.storage::<f32>(), dy.storage::<f32>());
     let (k, p, plane) = (g.k(), g.p(), g.h * g.w);
+    let rows = g.kh * g.kw;
     let mut dx = vec![0.0f32; g.batch * g.c_in * plane];
-    let mut dcols = vec![0.0f32; k * p];
-    for b in 0..g.batch {
-        let dyb = &dys[b * g.c_out * p..(b + 1) * g.c_out * p];
-        let dxb = &mut dx[b * g.c_in * plane..(b + 1) * g.c_in * plane];
-        if g.identity_cols() {
-            // dX_b (c_in x P) = W^T (c_in x c_out) * dY_b; W^T's (ci, co) is W[co * c_in + ci].
-            gemm_into(g.c_in, p, g.c_out, dxb, false, ws, 1, k, dyb, p, 1);
-            continue;
-        }
-        gemm_into(k, p, g.c_out, &mut dcols, false, ws, 1, k, dyb, p, 1);
-        let dcols = &dcols;
-        // col2im: each input channel's plane by one task, its taps and rows in a fixed order.
-        dxb.par_chunks_mut(plane).enumerate().for_each(|(ci, out)| {
-            for ky in 0..g.kh {
-                let (ylo, yhi, yoff) = g.valid(0, ky);
-                for kx in 0..g.kw {
-                    let (xlo, xhi, xoff) = g.valid(1, kx);
-                    let row = &dcols[((ci * g.kh + ky) * g.kw + kx) * p..][..p];
-                    for oy in ylo..yhi {
-                        let iy = (oy as isize * g.stride[0] as isize + yoff) as usize;
-                        let line = &mut out[iy * g.w..(iy + 1) * g.w];
-                        let src = &row[oy * g.ow + xlo..oy * g.ow + xhi];
-                        let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
-                        for (j, v) in src.iter().enumerate() {
-                            line[start + j * g.stride[1]] += v;
-                        }
-                    }
-                }
-            }
+    let mut dcols = Vec::new();
+    for chunk in sample_chunks(&g) {
+        let n = (chunk.1 - chunk.0) * p;
+        let dyc = to_columns(dys, g.c_out, p, chunk);
+        // dcols (K x n) = W^T (K x c_out) * dY (c_out x n); W^T's (k, co) is W[co * K + k].
+        dcols.resize(k * n, 0.0);
+        gemm_into(k, n, g.c_out, &mut dcols, false, ws, 1, k, &dyc, n, 1);
+        let dcols = &dcols[..];
+        // col2im: each (sample, input channel) plane by one task, its taps and rows in a fixed order.
+        dx[chunk.0 * g.c_in * plane..chunk.1 * g.c_in * plane].par_chunks_mut(plane).enumerate().for_each(|(i, out)| {
+            let (b, ci) = (i / g.c_in, i % g.c_in);
+            col2im_channel(&g, &dcols[ci * rows * n..(ci + 1) * rows * n], n, b * p, out);
         });
     }
     FlexTensor::from_data(TensorData::new(dx, [g.batch, g.c_in, g.h, g.w]))
@@ -496,7 +605,9 @@ mod tests {
     /// odd map sizes the model uses, and a dilated case.
     #[test]
     fn gradients_match_burn_flex() {
-        let cases: [([usize; 4], [usize; 4], [usize; 2], [usize; 2], [usize; 2]); 6] = [
+        let cases: [([usize; 4], [usize; 4], [usize; 2], [usize; 2], [usize; 2]); 8] = [
+            ([9, 3, 7, 6], [5, 3, 3, 3], [2, 2], [1, 1], [1, 1]),
+            ([9, 4, 5, 6], [3, 4, 1, 1], [1, 1], [0, 0], [1, 1]),
             ([2, 3, 9, 11], [5, 3, 3, 3], [1, 1], [1, 1], [1, 1]),
             ([2, 4, 9, 11], [6, 4, 3, 3], [2, 2], [1, 1], [1, 1]),
             ([1, 4, 8, 7], [3, 4, 1, 1], [1, 1], [0, 0], [1, 1]),
@@ -511,12 +622,54 @@ mod tests {
             let y = Flex::conv2d(x.clone(), w.clone(), None, options.clone());
             let dy = random(y.shape().dims(), 200 + i as u64);
             assert!(supported(&x, &w, &dy, &options), "case {i} takes this module's path");
+            let y_ours = forward_gemm(&x, &w, &options);
+            assert!(max_diff(&y_ours, &y) < 1e-4, "case {i}: forward off by {}", max_diff(&y_ours, &y));
             let dx_ref = Flex::conv2d_x_backward(x.clone(), w.clone(), dy.clone(), options.clone());
             let dw_ref = Flex::conv2d_weight_backward(x.clone(), w.clone(), dy.clone(), options.clone());
             let dx = input_grad(&x, &w, &dy, &options);
             let dw = weight_grad(&x, &w, &dy, &options);
             assert!(max_diff(&dx, &dx_ref) < 1e-4, "case {i}: input gradient off by {}", max_diff(&dx, &dx_ref));
             assert!(max_diff(&dw, &dw_ref) < 1e-4, "case {i}: weight gradient off by {}", max_diff(&dw, &dw_ref));
+        }
+    }
+
+    /// With a budget for one sample's columns only, the samples are taken one at a time: the same values.
+    #[test]
+    fn one_sample_at_a_time_gives_the_same_values() {
+        let options = ConvOptions::new([1, 1], [1, 1], [1, 1], 1);
+        let (x, w) = (random([3, 5, 8, 9], 21), random([4, 5, 3, 3], 22));
+        let dy = random([3, 4, 8, 9], 23);
+        let all = || [forward_gemm(&x, &w, &options), weight_grad(&x, &w, &dy, &options), input_grad(&x, &w, &dy, &options)];
+        let together = all();
+        let g = Geometry::new(&dims(&x), &dims(&w), &dims(&dy), &options);
+        BUDGET.with(|b| b.set(g.k() * g.p()));
+        assert_eq!(sample_chunks(&g).collect::<Vec<_>>(), [(0, 1), (1, 2), (2, 3)]);
+        let apart = all();
+        BUDGET.with(|b| b.set(COLS_BUDGET));
+        assert_eq!(sample_chunks(&g).collect::<Vec<_>>(), [(0, 3)]);
+        for (a, b) in together.iter().zip(&apart) {
+            assert!(max_diff(a, b) < 1e-5, "{}", max_diff(a, b));
+        }
+    }
+
+    /// The three convolution kernels give the same bits on 1, 2 and 3 threads.
+    #[test]
+    fn convolutions_are_bit_identical_across_thread_counts() {
+        let options = ConvOptions::new([2, 2], [1, 1], [1, 1], 1);
+        // Two samples (the backbone's batch) and twelve (the second stage's regions).
+        for batch in [2, 12] {
+            let (x, w) = (random([batch, 24, 33, 41], 7), random([40, 24, 3, 3], 8));
+            let dy = random([batch, 40, 17, 21], 9);
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+                pool.install(|| {
+                    [forward_gemm(&x, &w, &options), weight_grad(&x, &w, &dy, &options), input_grad(&x, &w, &dy, &options)]
+                        .map(|t| t.into_data().try_to_vec::<f32>().expect("f32").iter().map(|v| v.to_bits()).collect::<Vec<u32>>())
+                })
+            };
+            let one = run(1);
+            assert_eq!(one, run(2));
+            assert_eq!(one, run(3));
         }
     }
 
@@ -550,11 +703,11 @@ mod tests {
         let x = Tensor::<4>::random([2, 3, 9, 10], Distribution::Uniform(-1.0, 1.0), &device).require_grad();
         let ours = conv2d(&conv, x.clone());
         let theirs = conv.forward(x.clone());
-        assert_eq!(ours.clone().into_data(), theirs.clone().into_data(), "the forward pass is burn-flex's own");
+        let close = |a: Tensor<4>, b: Tensor<4>| (a - b).abs().max().into_scalar::<f32>();
+        assert!(close(ours.clone(), theirs.clone()) < 1e-5, "forward");
         let weights = Tensor::<4>::random(ours.dims(), Distribution::Uniform(-1.0, 1.0), &device);
         let g_ours = (ours * weights.clone()).sum().backward();
         let g_theirs = (theirs * weights).sum().backward();
-        let close = |a: Tensor<4>, b: Tensor<4>| (a - b).abs().max().into_scalar::<f32>();
         let dx = close(x.grad(&g_ours).expect("x grad"), x.grad(&g_theirs).expect("x grad"));
         let dw = close(conv.weight.grad(&g_ours).expect("w grad"), conv.weight.grad(&g_theirs).expect("w grad"));
         assert!(dx < 1e-5 && dw < 1e-4, "input {dx}, weight {dw}");
