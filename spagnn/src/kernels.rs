@@ -15,7 +15,8 @@
 //! - input gradient: `dcols = W^T dY`, one GEMM of `[K, c_out] x [c_out, P]`, then col2im, each input
 //!   channel's plane summed by one thread in a fixed order;
 //! - the samples' im2col matrices side by side, so that one GEMM serves every sample (the second stage's
-//!   twenty small regions as much as the backbone's two samples), within a 64 MB budget.
+//!   twenty small regions as much as the backbone's two samples), within a 16 MB budget; a larger sample
+//!   (the paper grid's stem) is cut into bands of output rows.
 //!
 //! The GEMMs are gemm's (burn-flex's own), split over the output rows and columns only, so every sum runs
 //! in the same order whatever the thread count: results stay bit-reproducible, and equal across thread
@@ -364,12 +365,13 @@ fn f32_data(t: &FlexTensor) -> FlexTensor {
     t.to_contiguous()
 }
 /// Samples are taken together (their im2col matrices side by side, one GEMM for all) while their columns
-/// hold at most this many floats (64 MB); beyond, one sample at a time.
-const COLS_BUDGET: usize = 1 << 24;
+/// hold at most this many floats (16 MB, half this machine's L3: measured best of 8, 16 and 64 MB on the cpu
+/// and paper grids); a sample larger than that is cut into bands of output rows.
+const COLS_BUDGET: usize = 1 << 22;
 
 #[cfg(test)]
 thread_local! {
-    /// The budget in this thread's kernels (tests set a small one to take the one-sample-a-time path).
+    /// The budget in this thread's kernels (tests set small ones to take the other paths).
     static BUDGET: std::cell::Cell<usize> = const { std::cell::Cell::new(COLS_BUDGET) };
 }
 
@@ -380,35 +382,61 @@ fn cols_budget() -> usize {
     COLS_BUDGET
 }
 
-/// The samples of one GEMM: `b0..b1`, their columns `n = (b1 - b0) P`.
-fn sample_chunks(g: &Geometry) -> impl Iterator<Item = (usize, usize)> {
-    let per = (cols_budget() / (g.k() * g.p()).max(1)).clamp(1, g.batch.max(1));
-    let batch = g.batch;
-    (0..batch.div_ceil(per)).map(move |i| (i * per, ((i + 1) * per).min(batch)))
+/// What one GEMM covers: samples `b0..b1`, output rows `oy0..oy1` of each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Chunk {
+    b0: usize,
+    b1: usize,
+    oy0: usize,
+    oy1: usize,
 }
 
-/// The im2col matrix `[K, n]` of samples `b0..b1` of `x` into `cols`: row `(ci, ky, kx)`, column
-/// `(b - b0) P + p`. Each input channel's rows are one task.
-fn im2col(g: &Geometry, x: &[f32], (b0, b1): (usize, usize), cols: &mut [f32]) {
-    let (p, plane) = (g.p(), g.h * g.w);
-    let n = (b1 - b0) * p;
+impl Chunk {
+    /// Columns of one sample in this chunk.
+    fn pc(&self, g: &Geometry) -> usize {
+        (self.oy1 - self.oy0) * g.ow
+    }
+
+    /// Columns of the chunk.
+    fn n(&self, g: &Geometry) -> usize {
+        (self.b1 - self.b0) * self.pc(g)
+    }
+}
+
+/// The chunks, in order: whole samples while they fit the budget, else bands of rows of one sample.
+fn chunks(g: &Geometry) -> Vec<Chunk> {
+    let (k, p, budget) = (g.k().max(1), g.p().max(1), cols_budget());
+    if k * p <= budget || g.oh <= 1 {
+        let per = (budget / (k * p)).clamp(1, g.batch.max(1));
+        return (0..g.batch.div_ceil(per)).map(|i| Chunk { b0: i * per, b1: ((i + 1) * per).min(g.batch), oy0: 0, oy1: g.oh }).collect();
+    }
+    let rows = (budget / (k * g.ow.max(1))).clamp(1, g.oh);
+    (0..g.batch)
+        .flat_map(|b| (0..g.oh.div_ceil(rows)).map(move |i| Chunk { b0: b, b1: b + 1, oy0: i * rows, oy1: ((i + 1) * rows).min(g.oh) }))
+        .collect()
+}
+
+/// The im2col matrix `[K, n]` of a chunk of `x` into `cols`: row `(ci, ky, kx)`, column
+/// `(b - b0) pc + (oy - oy0) w_out + ox`. Each input channel's rows are one task.
+fn im2col(g: &Geometry, x: &[f32], c: Chunk, cols: &mut [f32]) {
+    let (plane, pc, n) = (g.h * g.w, c.pc(g), c.n(g));
     cols.par_chunks_mut(g.kh * g.kw * n).enumerate().for_each(|(ci, rows)| {
-        for b in b0..b1 {
-            im2col_channel(g, &x[(b * g.c_in + ci) * plane..][..plane], rows, n, (b - b0) * p);
+        for b in c.b0..c.b1 {
+            im2col_channel(g, &x[(b * g.c_in + ci) * plane..][..plane], rows, n, (b - c.b0) * pc, c);
         }
     });
 }
 
-/// One input channel's `k_h k_w` rows of one sample: row `r` at `rows[r * n + offset..][..P]`.
-fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize) {
-    let p = g.p();
+/// One input channel's `k_h k_w` rows of one sample's rows `oy0..oy1`: row `r` at `rows[r * n + offset..]`.
+fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize, c: Chunk) {
+    let pc = c.pc(g);
     for ky in 0..g.kh {
         let (ylo, yhi, yoff) = g.valid(0, ky);
         for kx in 0..g.kw {
             let (xlo, xhi, xoff) = g.valid(1, kx);
-            let row = &mut rows[(ky * g.kw + kx) * n + offset..][..p];
-            for oy in 0..g.oh {
-                let out = &mut row[oy * g.ow..(oy + 1) * g.ow];
+            let row = &mut rows[(ky * g.kw + kx) * n + offset..][..pc];
+            for oy in c.oy0..c.oy1 {
+                let out = &mut row[(oy - c.oy0) * g.ow..(oy - c.oy0 + 1) * g.ow];
                 if oy < ylo || oy >= yhi || xlo == xhi {
                     out.fill(0.0);
                     continue;
@@ -429,19 +457,19 @@ fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset:
     }
 }
 
-/// col2im of one input channel of one sample: its `k_h k_w` rows (at `rows[r * n + offset..][..P]`) added
-/// into its plane, in a fixed order.
-fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, out: &mut [f32]) {
-    let p = g.p();
+/// col2im of one input channel of one sample's rows `oy0..oy1`: its `k_h k_w` rows (at
+/// `rows[r * n + offset..]`) added into its plane, in a fixed order.
+fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, c: Chunk, out: &mut [f32]) {
+    let pc = c.pc(g);
     for ky in 0..g.kh {
         let (ylo, yhi, yoff) = g.valid(0, ky);
         for kx in 0..g.kw {
             let (xlo, xhi, xoff) = g.valid(1, kx);
-            let row = &rows[(ky * g.kw + kx) * n + offset..][..p];
-            for oy in ylo..yhi {
+            let row = &rows[(ky * g.kw + kx) * n + offset..][..pc];
+            for oy in ylo.max(c.oy0)..yhi.min(c.oy1) {
                 let iy = (oy as isize * g.stride[0] as isize + yoff) as usize;
                 let line = &mut out[iy * g.w..(iy + 1) * g.w];
-                let src = &row[oy * g.ow + xlo..oy * g.ow + xhi];
+                let src = &row[(oy - c.oy0) * g.ow + xlo..(oy - c.oy0) * g.ow + xhi];
                 let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
                 for (j, v) in src.iter().enumerate() {
                     line[start + j * g.stride[1]] += v;
@@ -451,18 +479,20 @@ fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, out: &mut
     }
 }
 
-/// `[b, c, P]` samples `b0..b1` as `[c, n]` (sample after sample along the columns).
-fn to_columns(t: &[f32], c: usize, p: usize, (b0, b1): (usize, usize)) -> Vec<f32> {
-    let n = (b1 - b0) * p;
-    let mut out = vec![0.0f32; c * n];
+/// A chunk of `[b, c, h_out w_out]` as `[c, n]` (sample after sample along the columns).
+fn to_columns(g: &Geometry, t: &[f32], channels: usize, c: Chunk) -> Vec<f32> {
+    let (p, pc, n) = (g.p(), c.pc(g), c.n(g));
+    let mut out = vec![0.0f32; channels * n];
     out.par_chunks_mut(n).enumerate().for_each(|(ci, row)| {
-        for b in b0..b1 {
-            row[(b - b0) * p..(b - b0 + 1) * p].copy_from_slice(&t[(b * c + ci) * p..][..p]);
+        for b in c.b0..c.b1 {
+            row[(b - c.b0) * pc..(b - c.b0 + 1) * pc].copy_from_slice(&t[(b * channels + ci) * p + c.oy0 * g.ow..][..pc]);
         }
     });
     out
 }
 
+/// `dst (m x n, row-major) (= or +=) lhs (m x k) * rhs (k x n)`, with explicit element strides.
+#[allow(clippy::too_many_arguments)]
 fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], accumulate: bool, lhs: &[f32], lhs_rs: usize, lhs_cs: usize, rhs: &[f32], rhs_rs: usize, rhs_cs: usize) {
     assert!(dst.len() >= m * n);
     assert!(m == 0 || k == 0 || (m - 1) * lhs_rs + (k - 1) * lhs_cs < lhs.len());
@@ -503,7 +533,6 @@ fn conv_forward(x: FlexTensor, w: FlexTensor, options: ConvOptions<2>) -> FlexTe
     }
 }
 
-/// The convolution itself, `y_b = W cols_b` per sample (no bias), `[b, c_out, h_out, w_out]`.
 /// The convolution itself, `Y = W cols` (no bias), `[b, c_out, h_out, w_out]`.
 pub fn forward_gemm(x: &FlexTensor, w: &FlexTensor, options: &ConvOptions<2>) -> FlexTensor {
     let (xd, wd) = (dims(x), dims(w));
@@ -515,16 +544,17 @@ pub fn forward_gemm(x: &FlexTensor, w: &FlexTensor, options: &ConvOptions<2>) ->
     let (k, p) = (g.k(), g.p());
     let mut y = vec![0.0f32; g.batch * g.c_out * p];
     let (mut cols, mut yc) = (Vec::new(), Vec::new());
-    for chunk in sample_chunks(&g) {
-        let n = (chunk.1 - chunk.0) * p;
+    for c in chunks(&g) {
+        let (n, pc) = (c.n(&g), c.pc(&g));
         cols.resize(k * n, 0.0);
-        im2col(&g, xs, chunk, &mut cols);
+        im2col(&g, xs, c, &mut cols);
         yc.resize(g.c_out * n, 0.0);
         gemm_into(g.c_out, n, k, &mut yc, false, ws, k, 1, &cols, n, 1);
-        // [c_out, n] -> the samples' [c_out, P] blocks.
-        y[chunk.0 * g.c_out * p..chunk.1 * g.c_out * p].par_chunks_mut(p).enumerate().for_each(|(i, dst)| {
+        // [c_out, n] -> each sample's rows oy0..oy1 of its [c_out, P] block.
+        let yc = &yc;
+        y[c.b0 * g.c_out * p..c.b1 * g.c_out * p].par_chunks_mut(p).enumerate().for_each(|(i, dst)| {
             let (b, co) = (i / g.c_out, i % g.c_out);
-            dst.copy_from_slice(&yc[co * n + b * p..][..p]);
+            dst[c.oy0 * g.ow..][..pc].copy_from_slice(&yc[co * n + b * pc..][..pc]);
         });
     }
     FlexTensor::from_data(TensorData::new(y, [g.batch, g.c_out, oh, ow]))
@@ -538,14 +568,14 @@ fn weight_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOp
     let g = Geometry::new(&dims(x), &dims(w), &dims(dy), options);
     let (x, dy) = (f32_data(x), f32_data(dy));
     let (xs, dys) = (x.storage::<f32>(), dy.storage::<f32>());
-    let (k, p) = (g.k(), g.p());
+    let k = g.k();
     let mut dw = vec![0.0f32; g.c_out * k];
     let mut cols = Vec::new();
-    for (i, chunk) in sample_chunks(&g).enumerate() {
-        let n = (chunk.1 - chunk.0) * p;
+    for (i, c) in chunks(&g).into_iter().enumerate() {
+        let n = c.n(&g);
         cols.resize(k * n, 0.0);
-        im2col(&g, xs, chunk, &mut cols);
-        let dyc = to_columns(dys, g.c_out, p, chunk);
+        im2col(&g, xs, c, &mut cols);
+        let dyc = to_columns(&g, dys, g.c_out, c);
         // dW (c_out x K) (+)= dY (c_out x n) * cols^T (n x K); cols^T's (j, k) is cols[k * n + j].
         gemm_into(g.c_out, k, n, &mut dw, i > 0, &dyc, n, 1, &cols, 1, n);
     }
@@ -560,21 +590,21 @@ fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOpt
     let g = Geometry::new(&dims(x), &dims(w), &dims(dy), options);
     let (w, dy) = (f32_data(w), f32_data(dy));
     let (ws, dys) = (w.storage::<f32>(), dy.storage::<f32>());
-    let (k, p, plane) = (g.k(), g.p(), g.h * g.w);
+    let (k, plane) = (g.k(), g.h * g.w);
     let rows = g.kh * g.kw;
     let mut dx = vec![0.0f32; g.batch * g.c_in * plane];
     let mut dcols = Vec::new();
-    for chunk in sample_chunks(&g) {
-        let n = (chunk.1 - chunk.0) * p;
-        let dyc = to_columns(dys, g.c_out, p, chunk);
+    for c in chunks(&g) {
+        let (n, pc) = (c.n(&g), c.pc(&g));
+        let dyc = to_columns(&g, dys, g.c_out, c);
         // dcols (K x n) = W^T (K x c_out) * dY (c_out x n); W^T's (k, co) is W[co * K + k].
         dcols.resize(k * n, 0.0);
         gemm_into(k, n, g.c_out, &mut dcols, false, ws, 1, k, &dyc, n, 1);
         let dcols = &dcols[..];
         // col2im: each (sample, input channel) plane by one task, its taps and rows in a fixed order.
-        dx[chunk.0 * g.c_in * plane..chunk.1 * g.c_in * plane].par_chunks_mut(plane).enumerate().for_each(|(i, out)| {
+        dx[c.b0 * g.c_in * plane..c.b1 * g.c_in * plane].par_chunks_mut(plane).enumerate().for_each(|(i, out)| {
             let (b, ci) = (i / g.c_in, i % g.c_in);
-            col2im_channel(&g, &dcols[ci * rows * n..(ci + 1) * rows * n], n, b * p, out);
+            col2im_channel(&g, &dcols[ci * rows * n..(ci + 1) * rows * n], n, b * pc, c, out);
         });
     }
     FlexTensor::from_data(TensorData::new(dx, [g.batch, g.c_in, g.h, g.w]))
@@ -633,22 +663,28 @@ mod tests {
         }
     }
 
-    /// With a budget for one sample's columns only, the samples are taken one at a time: the same values.
+    /// With smaller budgets the samples are taken one at a time, then in bands of rows: the same values.
     #[test]
-    fn one_sample_at_a_time_gives_the_same_values() {
-        let options = ConvOptions::new([1, 1], [1, 1], [1, 1], 1);
-        let (x, w) = (random([3, 5, 8, 9], 21), random([4, 5, 3, 3], 22));
-        let dy = random([3, 4, 8, 9], 23);
+    fn chunked_columns_give_the_same_values() {
+        let options = ConvOptions::new([2, 1], [1, 1], [1, 1], 1);
+        let (x, w) = (random([3, 5, 9, 9], 21), random([4, 5, 3, 3], 22));
+        let dy = random([3, 4, 5, 9], 23);
         let all = || [forward_gemm(&x, &w, &options), weight_grad(&x, &w, &dy, &options), input_grad(&x, &w, &dy, &options)];
         let together = all();
         let g = Geometry::new(&dims(&x), &dims(&w), &dims(&dy), &options);
-        BUDGET.with(|b| b.set(g.k() * g.p()));
-        assert_eq!(sample_chunks(&g).collect::<Vec<_>>(), [(0, 1), (1, 2), (2, 3)]);
-        let apart = all();
-        BUDGET.with(|b| b.set(COLS_BUDGET));
-        assert_eq!(sample_chunks(&g).collect::<Vec<_>>(), [(0, 3)]);
-        for (a, b) in together.iter().zip(&apart) {
-            assert!(max_diff(a, b) < 1e-5, "{}", max_diff(a, b));
+        let chunk = |b0, b1, oy0, oy1| Chunk { b0, b1, oy0, oy1 };
+        assert_eq!(chunks(&g), [chunk(0, 3, 0, 5)]);
+        for (budget, expected) in [
+            (g.k() * g.p(), vec![chunk(0, 1, 0, 5), chunk(1, 2, 0, 5), chunk(2, 3, 0, 5)]),
+            (g.k() * g.ow * 2, (0..3).flat_map(|b| [chunk(b, b + 1, 0, 2), chunk(b, b + 1, 2, 4), chunk(b, b + 1, 4, 5)]).collect()),
+        ] {
+            BUDGET.with(|b| b.set(budget));
+            assert_eq!(chunks(&g), expected);
+            let apart = all();
+            BUDGET.with(|b| b.set(COLS_BUDGET));
+            for (a, b) in together.iter().zip(&apart) {
+                assert!(max_diff(a, b) < 1e-5, "budget {budget}: {}", max_diff(a, b));
+            }
         }
     }
 
