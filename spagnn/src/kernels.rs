@@ -208,7 +208,8 @@ fn taps(u: f32, v: f32, h: usize, w: usize) -> ([Tap; 4], f64, f64) {
 /// arithmetic as burn-flex's (single-threaded) `grid_sample_2d`, so the same bits.
 fn grid_sample_forward(features: FlexTensor, grid: FlexTensor) -> FlexTensor {
     let (fshape, gshape) = (dims(&features), dims(&grid));
-    if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || fshape.len() != 4 || gshape.len() != 4 || gshape[3] != 2 || fshape[0] != gshape[0] {
+    let empty = fshape.iter().chain(&gshape).any(|&d| d == 0);
+    if empty || features.dtype() != DType::F32 || grid.dtype() != DType::F32 || fshape.len() != 4 || gshape.len() != 4 || gshape[3] != 2 || fshape[0] != gshape[0] {
         return Flex::float_grid_sample_2d(features, grid, sample_options());
     }
     let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
@@ -230,6 +231,10 @@ fn grid_sample_forward(features: FlexTensor, grid: FlexTensor) -> FlexTensor {
 /// The gradients of the features and of the grid (each where asked for).
 fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTensor, want_features: bool, want_grid: bool) -> (Option<FlexTensor>, Option<FlexTensor>) {
     let (fshape, gshape) = (dims(features), dims(grid));
+    if fshape.iter().chain(&gshape).any(|&d| d == 0) {
+        let zeros = |shape: &Vec<usize>| FlexTensor::from_data(TensorData::new(vec![0.0f32; shape.iter().product()], shape.clone()));
+        return (want_features.then(|| zeros(&fshape)), want_grid.then(|| zeros(&gshape)));
+    }
     if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || grad.dtype() != DType::F32 {
         // Not this module's case (the model is f32): burn's generic backward, through its own autodiff.
         return fallback_grid_sample_backward(features, grid, grad, want_features, want_grid);
@@ -354,6 +359,7 @@ fn supported(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOpti
         && !options.is_asymmetric()
         && x.shape().num_dims() == 4
         && w.shape()[1] == x.shape()[1]
+        && x.shape().iter().chain(w.shape().iter()).chain(dy.shape().iter()).all(|&d| d > 0)
 }
 
 fn dims(t: &FlexTensor) -> Vec<usize> {
@@ -526,7 +532,8 @@ fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], accumulate: bool, lh
 
 /// The forward pass: [`forward_gemm`] where it applies, else burn-flex's own convolution.
 fn conv_forward(x: FlexTensor, w: FlexTensor, options: ConvOptions<2>) -> FlexTensor {
-    if x.dtype() == DType::F32 && w.dtype() == DType::F32 && options.groups == 1 && !options.is_asymmetric() && dims(&w)[1] == dims(&x)[1] {
+    let nonempty = dims(&x).iter().chain(&dims(&w)).all(|&d| d > 0);
+    if nonempty && x.dtype() == DType::F32 && w.dtype() == DType::F32 && options.groups == 1 && !options.is_asymmetric() && dims(&w)[1] == dims(&x)[1] {
         forward_gemm(&x, &w, &options)
     } else {
         Flex::conv2d(x, w, None, options)
@@ -635,7 +642,9 @@ mod tests {
     /// odd map sizes the model uses, and a dilated case.
     #[test]
     fn gradients_match_burn_flex() {
-        let cases: [([usize; 4], [usize; 4], [usize; 2], [usize; 2], [usize; 2]); 8] = [
+        // (input, weight, stride, padding, dilation)
+        type Case = ([usize; 4], [usize; 4], [usize; 2], [usize; 2], [usize; 2]);
+        let cases: [Case; 8] = [
             ([9, 3, 7, 6], [5, 3, 3, 3], [2, 2], [1, 1], [1, 1]),
             ([9, 4, 5, 6], [3, 4, 1, 1], [1, 1], [0, 0], [1, 1]),
             ([2, 3, 9, 11], [5, 3, 3, 3], [1, 1], [1, 1], [1, 1]),
@@ -728,6 +737,21 @@ mod tests {
         let df = close(features.grad(&g_ours).expect("features"), features.grad(&g_theirs).expect("features"));
         let dg = close(grid.grad(&g_ours).expect("grid"), grid.grad(&g_theirs).expect("grid"));
         assert!(df < 1e-5 && dg < 1e-4, "features {df}, grid {dg}");
+    }
+
+    /// Empty inputs (no sample points, no samples) give empty outputs and zero gradients, as burn's do.
+    #[test]
+    fn empty_inputs_are_handled() {
+        let device = Device::flex().autodiff();
+        let features = Tensor::<4>::random([1, 3, 6, 9], Distribution::Uniform(-1.0, 1.0), &device).require_grad();
+        let grid = Tensor::<4>::zeros([1, 0, 5, 2], &device).require_grad();
+        let out = grid_sample(features.clone(), grid.clone());
+        assert_eq!(out.dims(), [1, 3, 0, 5]);
+        let grads = out.sum().backward();
+        assert_eq!(features.grad(&grads).map(|g| g.abs().sum().into_scalar::<f32>()), Some(0.0));
+        let conv = Conv2dConfig::new([3, 4], [3, 3]).with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1)).with_bias(false).init(&device);
+        let none = Tensor::<4>::zeros([0, 3, 6, 9], &device).require_grad();
+        assert_eq!(conv2d(&conv, none).dims(), [0, 4, 6, 9]);
     }
 
     /// Through the whole autodiff path: the module's forward is burn's bit for bit, and the gradients of a
