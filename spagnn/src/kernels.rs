@@ -172,7 +172,7 @@ fn sample_options() -> GridSampleOptions {
 /// the four taps of every sample point computed once and scattered per channel plane by one thread each, in
 /// place of burn's generic decomposition (about 40 recorded gathers, scatters and index computations).
 pub fn grid_sample(features: Tensor<4>, grid: Tensor<4>) -> Tensor<4> {
-    if !is_flex(&features.device()) || burn_grads() {
+    if !is_flex(&features.device()) || burn_grads() || features.dtype() != DType::F32 || grid.dtype() != DType::F32 {
         return features.grid_sample_2d(grid, sample_options());
     }
     let out = <burn::backend::Dispatch as ConvKernels>::grid_sample_bilinear(features.into_dispatch(), grid.into_dispatch());
@@ -204,6 +204,16 @@ fn taps(u: f32, v: f32, h: usize, w: usize) -> ([Tap; 4], f64, f64) {
     )
 }
 
+/// The taps of each of the `points` sample points of `grid` (`[.., 2]`, normalized `(u, v)`) on `h x w` planes.
+fn point_taps(grid: &[f32], points: usize, h: usize, w: usize) -> Vec<([Tap; 4], f64, f64)> {
+    (0..points).into_par_iter().map(|i| taps(grid[2 * i], grid[2 * i + 1], h, w)).collect()
+}
+
+/// The value at tap `t` of `plane`, 0 outside the map.
+fn tap_value(plane: &[f32], t: &Tap) -> f64 {
+    t.0.map_or(0.0, |idx| plane[idx] as f64)
+}
+
 /// The sampling, one task per (sample, channel) plane, from taps computed once per point: the same
 /// arithmetic as burn-flex's (single-threaded) `grid_sample_2d`, so the same bits.
 fn grid_sample_forward(features: FlexTensor, grid: FlexTensor) -> FlexTensor {
@@ -216,12 +226,12 @@ fn grid_sample_forward(features: FlexTensor, grid: FlexTensor) -> FlexTensor {
     let p = gshape[1] * gshape[2];
     let (features, grid) = (f32_data(&features), f32_data(&grid));
     let (fs, gs) = (features.storage::<f32>(), grid.storage::<f32>());
-    let all_taps: Vec<([Tap; 4], f64, f64)> = (0..b * p).into_par_iter().map(|i| taps(gs[2 * i], gs[2 * i + 1], h, w)).collect();
+    let all_taps = point_taps(gs, b * p, h, w);
     let mut out = vec![0.0f32; b * c * p];
     out.par_chunks_mut(p).enumerate().for_each(|(bc, o)| {
         let plane = &fs[bc * h * w..(bc + 1) * h * w];
         for (v, (t, _, _)) in o.iter_mut().zip(&all_taps[(bc / c) * p..(bc / c + 1) * p]) {
-            let read = |k: usize| t[k].0.map_or(0.0, |idx| plane[idx] as f64);
+            let read = |k: usize| tap_value(plane, &t[k]);
             *v = (read(0) * t[0].1 + read(1) * t[1].1 + read(2) * t[2].1 + read(3) * t[3].1) as f32;
         }
     });
@@ -236,14 +246,15 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
         return (want_features.then(|| zeros(&fshape)), want_grid.then(|| zeros(&gshape)));
     }
     if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || grad.dtype() != DType::F32 {
-        // Not this module's case (the model is f32): burn's generic backward, through its own autodiff.
+        // Not reached through [`grid_sample`], which keeps other dtypes on burn's path; for a direct call of
+        // the extension: burn's generic backward, through its own autodiff.
         return fallback_grid_sample_backward(features, grid, grad, want_features, want_grid);
     }
     let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
     let p = gshape[1] * gshape[2];
     let (features, grid, grad) = (f32_data(features), f32_data(grid), f32_data(grad));
     let (fs, gs, ds) = (features.storage::<f32>(), grid.storage::<f32>(), grad.storage::<f32>());
-    let all_taps: Vec<([Tap; 4], f64, f64)> = (0..b * p).into_par_iter().map(|i| taps(gs[2 * i], gs[2 * i + 1], h, w)).collect();
+    let all_taps = point_taps(gs, b * p, h, w);
     let d_features = want_features.then(|| {
         let mut d = vec![0.0f32; b * c * h * w];
         d.par_chunks_mut(h * w).enumerate().for_each(|(bc, plane)| {
@@ -267,7 +278,7 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
             let (mut du, mut dv) = (0.0f64, 0.0f64);
             for ci in 0..c {
                 let plane = &fs[(bi * c + ci) * h * w..(bi * c + ci + 1) * h * w];
-                let val = |k: usize| t[k].0.map_or(0.0, |idx| plane[idx] as f64);
+                let val = |k: usize| tap_value(plane, &t[k]);
                 let (v00, v01, v10, v11) = (val(0), val(1), val(2), val(3));
                 let g = ds[(bi * c + ci) * p + j] as f64;
                 du += g * ((v10 - v00) * (1.0 - fy) + (v11 - v01) * fy);
