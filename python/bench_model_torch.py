@@ -29,7 +29,9 @@ Mirrors of the Rust code (file: item):
 - rroi.rs: Rroi (pixel-centre sample points, F.grid_sample bilinear, zeros, align_corners=False).
 - transform.rs: transform_states / transform_all_pairs (T_uv).
 - relational.rs: Mlp, GruCell (nn.GRUCell: the same parameters, gate order r, z, n and update equations),
-  parametrize, state_features, pair_box_features, SecondStage.
+  parametrize, state_features, pair_box_features, edge_first_layer (the edge MLP's first layer as a sum of
+  its input parts' products), SecondStage. pair_kernels.rs (the same T_uv features as one fused loop on flex)
+  has no counterpart here: PyTorch runs transform_all_pairs as its eager ops.
 - detect.rs + model.rs: detection targets, BCE with hard negative mining (every positive plus the
   3 x positives, at least 16, negatives of highest detached loss: a topk, as mining_mask's sort), smooth L1
   over the positives; loss.rs: the trajectory NLL (bivariate Gaussian + Von Mises, ln I0 as
@@ -420,17 +422,31 @@ class SecondStage(nn.Module):
                 h = self.gru(a, h)
                 o = parametrize(self.output(h), fs, self.scale)
                 continue
-            h_u = h.unsqueeze(0).expand(n, n, hd).reshape(n * n, hd)  # [v, u] = h[u]
-            h_v = h.unsqueeze(1).expand(n, n, hd).reshape(n * n, hd)  # [v, u] = h[v]
-            parts = [h_u, h_v]
+            # relational.rs edge_first_layer: the edge MLP's first layer as the sum of its input parts'
+            # products, the per-actor parts (h_u, h_v, o_v) multiplied once per actor and broadcast.
+            first = self.edge.layers[0]
+            w = first.weight  # [e, in]
+            pre = (h @ w[:, 0:hd].t()).unsqueeze(0) + (h @ w[:, hd:2 * hd].t()).unsqueeze(1)  # [v, u, e]
+            offset = 2 * hd
+            pairwise = []
             if pair_boxes is not None:
-                parts.append(pair_boxes)
+                pairwise.append(pair_boxes)
             if self.state_embed is not None:
                 moved = transform_all_pairs(o, boxes3).transpose(0, 1).reshape(n * n, fs, STATE_DIM)
-                parts.append(self.state_embed(state_features(moved)))
+                pairwise.append(self.state_embed(state_features(moved)))
+            if pairwise:
+                x = torch.cat(pairwise, 1)
+                k = x.shape[1]
+                pre = pre + (x @ w[:, offset:offset + k].t()).reshape(n, n, -1)
+                offset += k
+            if self.state_embed is not None:
                 own = state_features(o)
-                parts.append(own.unsqueeze(1).expand(n, n, own.shape[1]).reshape(n * n, own.shape[1]))
-            messages = self.edge(torch.cat(parts, 1))
+                f = own.shape[1]
+                pre = pre + (own @ w[:, offset:offset + f].t()).unsqueeze(1)
+            x = (pre + first.bias).reshape(n * n, -1)
+            for layer in self.edge.layers[1:]:
+                x = layer(F.relu(x))
+            messages = x
             m = messages.shape[1]
             messages = messages.reshape(n, n, m).masked_fill(diagonal, -1.0e9)
             a = messages.amax(1)

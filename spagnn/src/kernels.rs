@@ -143,7 +143,7 @@ pub fn is_flex(device: &burn::tensor::Device) -> bool {
 
 /// `INTERPLAY_FLEX_KERNELS=burn` turns this module off (burn's own gradients of convolutions and samples),
 /// for side-by-side timing.
-fn burn_grads() -> bool {
+pub(crate) fn burn_grads() -> bool {
     static OFF: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *OFF.get_or_init(|| std::env::var("INTERPLAY_FLEX_KERNELS").is_ok_and(|v| v == "burn"))
 }

@@ -11,7 +11,8 @@
 //! - [`loss`]: the trajectory negative log-likelihood (bivariate Gaussian + Von Mises) with a stable log I0.
 //! - [`model`]: the whole model, its multi-task loss with scheduled sampling, inference.
 //! - [`train`], [`checkpoint`]: one Adam iteration at a time; checkpoint folders.
-//! - [`kernels`]: the convolution gradients on `flex` as two GEMMs (a burn backend extension).
+//! - [`kernels`]: the convolutions (forward and gradients) and the RRoI sampling on `flex` as large GEMMs and
+//!   fused loops (a burn backend extension); [`pair_kernels`]: the GNN's per-pair T_uv features, fused.
 //! - [`compute`]: the burn backend the model runs on (`flex`; `libtorch`, `cuda`, `wgpu` behind features).
 
 pub mod backbone;
@@ -24,6 +25,7 @@ pub mod free_space;
 pub mod kernels;
 pub mod loss;
 pub mod model;
+pub mod pair_kernels;
 pub mod relational;
 pub mod rroi;
 pub mod train;

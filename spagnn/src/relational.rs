@@ -48,13 +48,20 @@ impl Mlp {
     }
 
     /// `[n, dims[0]]` -> `[n, dims.last()]`.
-    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
-        let last = self.layers.len() - 1;
-        for (i, l) in self.layers.iter().enumerate() {
-            x = l.forward(x);
-            if i != last {
-                x = relu(x);
-            }
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        self.forward_after_first(self.layers[0].forward(x))
+    }
+
+    /// Rows `start .. start + len` of the first layer's weight (`[dims[0], dims[1]]`): the part of its product
+    /// that reads input features `start .. start + len`.
+    fn first_rows(&self, start: usize, len: usize) -> Tensor<2> {
+        self.layers[0].weight.val().narrow(0, start, len)
+    }
+
+    /// The rest of the MLP on the first layer's output (before its activation), `[n, dims[1]]`.
+    fn forward_after_first(&self, mut x: Tensor<2>) -> Tensor<2> {
+        for l in &self.layers[1..] {
+            x = l.forward(relu(x));
         }
         x
     }
@@ -110,6 +117,18 @@ pub fn state_features(states: Tensor<3>) -> Tensor<2> {
     let eta = part(5, 1);
     let f = Tensor::cat(vec![part(0, 2) / 10.0, part(2, 2).log(), part(4, 1), eta.clone().sin(), eta.cos(), part(6, 1).log()], 2);
     f.reshape([n, steps * STATE_FEATURES])
+}
+
+/// Every actor's output state moved into every actor's frame, as features: row `v n + u` is
+/// `state_features(T_uv(o_u))`, `[n n, steps * 8]` from states `[n, steps, 7]` and boxes `[n, 3]`.
+/// `flex` takes one fused kernel for it ([`crate::pair_kernels`]), other backends burn's ops.
+fn moved_state_features(states: Tensor<3>, boxes: Tensor<2>) -> Tensor<2> {
+    if let Some(features) = crate::pair_kernels::moved_state_features(&states, &boxes) {
+        return features;
+    }
+    let [n, steps, _] = states.dims();
+    let moved = transform_all_pairs(states, boxes).swap_dims(0, 1); // [v, u, steps, 7]
+    state_features(moved.reshape([n * n, steps, STATE_DIM]))
 }
 
 fn box_features(b: &BevBox, x: f32, y: f32, heading: f32) -> [f32; BOX_FEATURES] {
@@ -255,7 +274,6 @@ impl SecondStage {
         let mut o = parametrize(self.init.forward(h.clone()), self.future_steps);
         let (Some(edge), Some(gru), Some(output)) = (&self.edge, &self.gru, &self.output) else { return o };
         let variant = self.variant();
-        let hd = self.hidden;
         let pair_boxes = match variant {
             Variant::GnnGlobalBoxes => Some(pair_box_features(boxes, false, &device)),
             Variant::GnnRelativeBoxes | Variant::Spagnn => Some(pair_box_features(boxes, true, &device)),
@@ -275,21 +293,16 @@ impl SecondStage {
                 o = parametrize(output.forward(h.clone()), self.future_steps);
                 continue;
             }
-            let h_u = h.clone().unsqueeze_dim::<3>(0).expand([n, n, hd]).reshape([n * n, hd]); // [v, u] = h[u]
-            let h_v = h.clone().unsqueeze_dim::<3>(1).expand([n, n, hd]).reshape([n * n, hd]); // [v, u] = h[v]
-            let mut parts = vec![h_u, h_v];
+            let mut pairwise = Vec::new();
             if let Some(b) = &pair_boxes {
-                parts.push(b.clone());
+                pairwise.push(b.clone());
             }
             if let Some(embed) = &self.state_embed {
-                let moved = transform_all_pairs(o.clone(), boxes_t.clone()).swap_dims(0, 1); // [v, u, steps, 7]
-                let moved = moved.reshape([n * n, self.future_steps, STATE_DIM]);
-                parts.push(embed.forward(state_features(moved)));
-                let own = state_features(o.clone()); // [n, steps * 8]
-                let f = own.dims()[1];
-                parts.push(own.unsqueeze_dim::<3>(1).expand([n, n, f]).reshape([n * n, f]));
+                pairwise.push(embed.forward(moved_state_features(o.clone(), boxes_t.clone())));
             }
-            let messages = edge.forward(Tensor::cat(parts, 1)); // [n * n, m]
+            let pairwise = (!pairwise.is_empty()).then(|| Tensor::cat(pairwise, 1));
+            let own = self.state_embed.is_some().then(|| state_features(o.clone())); // [v, steps * 8]
+            let messages = edge.forward_after_first(edge_first_layer(edge, h.clone(), pairwise, own)); // [n * n, m]
             let m = messages.dims()[1];
             let messages = messages.reshape([n, n, m]).mask_fill(diagonal.clone().expand([n, n, m]), -1.0e9);
             let a = messages.max_dim(1).reshape([n, m]);
@@ -304,6 +317,33 @@ impl SecondStage {
 fn pool(x: Tensor<4>) -> Tensor<2> {
     let [n, c, h, w] = x.dims();
     x.reshape([n, c, h * w]).max_dim(2).reshape([n, c])
+}
+
+/// The edge MLP's first layer (before its activation) over each pair's input `(h_u, h_v, pairwise, own_v)`,
+/// `[n n, e]` in `[v, u]` order, as the sum of its parts' products: the parts that depend on u alone or on v
+/// alone (`h`: `[n, hidden]`, `own`: `[n, f]`) are multiplied once per actor and broadcast over the pairs, not
+/// once per pair (the same sum as `edge.layers[0]` over the concatenated `[n n, 2 hidden + k + f]` input, up
+/// to float rounding). `pairwise`: `[n n, k]`.
+fn edge_first_layer(edge: &Mlp, h: Tensor<2>, pairwise: Option<Tensor<2>>, own: Option<Tensor<2>>) -> Tensor<2> {
+    let [n, hd] = h.dims();
+    let from_u = h.clone().matmul(edge.first_rows(0, hd)).unsqueeze_dim::<3>(0); // [1, u, e]
+    let from_v = h.matmul(edge.first_rows(hd, hd)).unsqueeze_dim::<3>(1); // [v, 1, e]
+    let mut pre = from_u + from_v; // [v, u, e]
+    let e = pre.dims()[2];
+    let mut offset = 2 * hd;
+    if let Some(x) = pairwise {
+        let k = x.dims()[1];
+        pre = pre + x.matmul(edge.first_rows(offset, k)).reshape([n, n, e]);
+        offset += k;
+    }
+    if let Some(own) = own {
+        let f = own.dims()[1];
+        pre = pre + own.matmul(edge.first_rows(offset, f)).unsqueeze_dim::<3>(1);
+    }
+    if let Some(bias) = &edge.layers[0].bias {
+        pre = pre + bias.val().unsqueeze_dim::<2>(0).unsqueeze_dim::<3>(0);
+    }
+    pre.reshape([n * n, e])
 }
 
 fn edge_out(edge: &Mlp) -> usize {
@@ -345,6 +385,28 @@ mod tests {
                     assert!(step[2] > 0.0 && step[3] > 0.0 && step[4].abs() < 1.0 && step[6] > 0.0, "{}: {step:?}", v.name());
                 }
             }
+        }
+    }
+
+    /// The first layer as a sum of parts equals the layer over the concatenated pair input.
+    #[test]
+    fn edge_first_layer_equals_the_concatenated_input() {
+        let device = Device::flex();
+        device.seed(3);
+        let (n, hd, k, f, e) = (5, 8, 6, 4, 7);
+        let edge = Mlp::new(&[2 * hd + k + f, e, e], &device);
+        let normal = burn::tensor::Distribution::Normal(0.0, 1.0);
+        let h = Tensor::<2>::random([n, hd], normal, &device);
+        let pairwise = Tensor::<2>::random([n * n, k], normal, &device);
+        let own = Tensor::<2>::random([n, f], normal, &device);
+        let h_u = h.clone().unsqueeze_dim::<3>(0).expand([n, n, hd]).reshape([n * n, hd]);
+        let h_v = h.clone().unsqueeze_dim::<3>(1).expand([n, n, hd]).reshape([n * n, hd]);
+        let own_v = own.clone().unsqueeze_dim::<3>(1).expand([n, n, f]).reshape([n * n, f]);
+        let want: Vec<f32> = edge.layers[0].forward(Tensor::cat(vec![h_u, h_v, pairwise.clone(), own_v], 1)).into_data().try_to_vec().unwrap();
+        let got: Vec<f32> = edge_first_layer(&edge, h, Some(pairwise), Some(own)).into_data().try_to_vec().unwrap();
+        assert_eq!(got.len(), n * n * e);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-5 * (1.0 + w.abs()), "{g} vs {w}");
         }
     }
 
