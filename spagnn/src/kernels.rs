@@ -438,37 +438,54 @@ fn chunks(g: &Geometry) -> Vec<Chunk> {
 fn im2col(g: &Geometry, x: &[f32], c: Chunk, cols: &mut [f32]) {
     let (plane, pc, n) = (g.h * g.w, c.pc(g), c.n(g));
     cols.par_chunks_mut(g.kh * g.kw * n).enumerate().for_each(|(ci, rows)| {
+        let mut padded = Vec::new();
         for b in c.b0..c.b1 {
-            im2col_channel(g, &x[(b * g.c_in + ci) * plane..][..plane], rows, n, (b - c.b0) * pc, c);
+            im2col_channel(g, &x[(b * g.c_in + ci) * plane..][..plane], rows, n, (b - c.b0) * pc, c, &mut padded);
         }
     });
 }
 
 /// One input channel's `k_h k_w` rows of one sample's rows `oy0..oy1`: row `r` at `rows[r * n + offset..]`.
-fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize, c: Chunk) {
+///
+/// The plane is first copied into `padded` with its zero border, each padded row split by column phase
+/// (`q mod s_x` for padded column `q` and horizontal stride `s_x`; one phase at stride 1): tap `kx` of
+/// output column `ox` reads padded column `ox s_x + kx d_x`, which is element `ox + (kx d_x) / s_x` of phase
+/// `(kx d_x) mod s_x`. So every output row is one contiguous copy, at any stride, with no bounds to work out.
+fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize, c: Chunk, padded: &mut Vec<f32>) {
     let pc = c.pc(g);
-    for ky in 0..g.kh {
-        let (ylo, yhi, yoff) = g.valid(0, ky);
-        for kx in 0..g.kw {
-            let (xlo, xhi, xoff) = g.valid(1, kx);
-            let row = &mut rows[(ky * g.kw + kx) * n + offset..][..pc];
-            for oy in c.oy0..c.oy1 {
-                let out = &mut row[(oy - c.oy0) * g.ow..(oy - c.oy0 + 1) * g.ow];
-                if oy < ylo || oy >= yhi || xlo == xhi {
-                    out.fill(0.0);
+    let [pad_y, pad_x] = g.pad;
+    let [sy, sx] = g.stride;
+    // The padded rows and columns the taps reach: up to (o - 1) s + (k - 1) d.
+    let ph = ((g.oh.max(1) - 1) * sy + (g.kh - 1) * g.dil[0] + 1).max(g.h + pad_y);
+    let pw = ((g.ow.max(1) - 1) * sx + (g.kw - 1) * g.dil[1] + 1).max(g.w + pad_x);
+    let seg = pw.div_ceil(sx); // one phase of one padded row
+    padded.clear();
+    padded.resize(ph * sx * seg, 0.0);
+    for (y, line) in src.chunks_exact(g.w).enumerate() {
+        let dst = &mut padded[(y + pad_y) * sx * seg..][..sx * seg];
+        if sx == 1 {
+            dst[pad_x..pad_x + g.w].copy_from_slice(line);
+        } else {
+            // Phase p holds input columns x with (x + pad_x) mod s_x = p, from element (x + pad_x) / s_x on.
+            for p in 0..sx {
+                let x0 = (p + sx - pad_x % sx) % sx;
+                if x0 >= g.w {
                     continue;
                 }
-                let line = &src[(oy as isize * g.stride[0] as isize + yoff) as usize * g.w..][..g.w];
-                out[..xlo].fill(0.0);
-                out[xhi..].fill(0.0);
-                let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
-                if g.stride[1] == 1 {
-                    out[xlo..xhi].copy_from_slice(&line[start..start + (xhi - xlo)]);
-                } else {
-                    for (j, v) in out[xlo..xhi].iter_mut().enumerate() {
-                        *v = line[start + j * g.stride[1]];
-                    }
+                let to = &mut dst[p * seg + (x0 + pad_x) / sx..(p + 1) * seg];
+                for (d, v) in to.iter_mut().zip(line[x0..].iter().step_by(sx)) {
+                    *d = *v;
                 }
+            }
+        }
+    }
+    for ky in 0..g.kh {
+        for kx in 0..g.kw {
+            let row = &mut rows[(ky * g.kw + kx) * n + offset..][..pc];
+            let (phase, shift) = ((kx * g.dil[1]) % sx, (kx * g.dil[1]) / sx);
+            for (out, oy) in row.chunks_exact_mut(g.ow).zip(c.oy0..c.oy1) {
+                let y = oy * sy + ky * g.dil[0];
+                out.copy_from_slice(&padded[(y * sx + phase) * seg + shift..][..g.ow]);
             }
         }
     }
