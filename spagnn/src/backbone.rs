@@ -15,8 +15,6 @@ use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::{GroupNorm, GroupNormConfig, PaddingConfig2d};
 use burn::tensor::activation::relu;
-use burn::tensor::module::interpolate;
-use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::config::{SENSOR_RAY_CHANNELS, SpagnnConfig, StreamConfig, sensor_ray_channels};
@@ -134,7 +132,7 @@ impl Stream {
                 if (oh, ow) == (h, w) {
                     o
                 } else {
-                    interpolate(o, InterpolateOptions::new(InterpolateMode::Bilinear).with_align_corners(false).with_output_size([h, w]))
+                    crate::kernels::resize_bilinear(o, [h, w])
                 }
             })
             .collect();

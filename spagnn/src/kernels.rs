@@ -42,7 +42,7 @@ use burn::backend::tensor::FloatTensor;
 use burn::backend::{Autodiff, Backend, DispatchDevice, Flex, backend_extension};
 use burn::nn::PaddingConfig2d;
 use burn::nn::conv::Conv2d;
-use burn::tensor::ops::{GridSampleOptions, GridSamplePaddingMode, InterpolateMode};
+use burn::tensor::ops::{GridSampleOptions, GridSamplePaddingMode, InterpolateMode, InterpolateOptions};
 use burn::tensor::{DType, Tensor, TensorData};
 use rayon::prelude::*;
 
@@ -55,9 +55,17 @@ pub trait ConvKernels: Backend {
     /// `grid_sample_2d` of `features` `[b, c, h, w]` at `grid` `[b, h_out, w_out, 2]`: bilinear, zero padding,
     /// `align_corners = false` (Rotated RoI Align's sampling).
     fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self>;
+
+    /// Bilinear resampling of `x` `[b, c, h, w]` to `[b, c, size[0], size[1]]`, `align_corners = false` (the
+    /// streams' multi-resolution concatenation).
+    fn resize_bilinear(x: FloatTensor<Self>, size: [usize; 2]) -> FloatTensor<Self>;
 }
 
 impl ConvKernels for Flex {
+    fn resize_bilinear(x: FloatTensor<Self>, size: [usize; 2]) -> FloatTensor<Self> {
+        resize_forward(&x, size)
+    }
+
     fn conv2d_gemm_grads(x: FloatTensor<Self>, weight: FloatTensor<Self>, options: ConvOptions<2>) -> FloatTensor<Self> {
         conv_forward(x, weight, options)
     }
@@ -98,6 +106,33 @@ impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
                 prep.finish((x_state, w_state, options), out)
             }
             OpsKind::UnTracked(prep) => prep.finish(conv_forward(x.into_primitive(), weight.into_primitive(), options)),
+        }
+    }
+
+    fn resize_bilinear(x: FloatTensor<Self>, size: [usize; 2]) -> FloatTensor<Self> {
+        #[derive(Debug)]
+        struct ResizeBackward;
+
+        impl Backward<Flex, 1> for ResizeBackward {
+            type State = [usize; 4];
+
+            fn backward(self, ops: Ops<Self::State, 1>, grads: &mut Gradients, _checkpointer: &mut Checkpointer) {
+                let [node_x] = ops.parents;
+                let grad = grads.consume::<Flex>(&ops.node);
+                if let Some(node) = node_x {
+                    grads.register::<Flex>(node.id, resize_backward(&grad, ops.state));
+                }
+            }
+        }
+
+        let shape = {
+            use burn::backend::TensorMetadata;
+            let d = x.primitive().shape();
+            [d[0], d[1], d[2], d[3]]
+        };
+        match ResizeBackward.prepare::<C>([x.node()]).compute_bound().stateful() {
+            OpsKind::Tracked(prep) => prep.finish(shape, resize_forward(&x.into_primitive(), size)),
+            OpsKind::UnTracked(prep) => prep.finish(resize_forward(&x.into_primitive(), size)),
         }
     }
 
@@ -161,6 +196,79 @@ pub fn conv2d(conv: &Conv2d, x: Tensor<4>) -> Tensor<4> {
     let options = ConvOptions::new(conv.stride, padding, conv.dilation, 1);
     let out = <burn::backend::Dispatch as ConvKernels>::conv2d_gemm_grads(x.into_dispatch(), conv.weight.val().into_dispatch(), options);
     Tensor::from_dispatch(out)
+}
+
+/// `interpolate(x, bilinear, align_corners = false, size)`, with this module's kernels on `flex` for f32 maps.
+pub fn resize_bilinear(x: Tensor<4>, size: [usize; 2]) -> Tensor<4> {
+    let [_, _, h, w] = x.dims();
+    if !is_flex(&x.device()) || burn_grads() || x.dtype() != DType::F32 || h == 0 || w == 0 || x.dims().contains(&0) {
+        let options = InterpolateOptions::new(InterpolateMode::Bilinear).with_align_corners(false).with_output_size(size);
+        return burn::tensor::module::interpolate(x, options);
+    }
+    let out = <burn::backend::Dispatch as ConvKernels>::resize_bilinear(x.into_dispatch(), size);
+    Tensor::from_dispatch(out)
+}
+
+/// Per output index of one axis: the lower and upper input index and the upper one's weight, as burn-flex's
+/// bilinear `interpolate` computes them (`align_corners = false`, in f64).
+fn axis_taps(input: usize, output: usize) -> Vec<(usize, usize, f32)> {
+    let ratio = input as f64 / output as f64;
+    (0..output)
+        .map(|o| {
+            let at = (o as f64 + 0.5) * ratio - 0.5;
+            let low = at.floor().max(0.0) as usize;
+            (low.min(input - 1), (low + 1).min(input - 1), (at - low as f64).max(0.0) as f32)
+        })
+        .collect()
+}
+
+/// The resampling, one task per `(sample, channel)` plane, its taps computed once per row and column: burn-flex's
+/// arithmetic, so burn-flex's bits.
+fn resize_forward(x: &FlexTensor, size: [usize; 2]) -> FlexTensor {
+    let d = dims(x);
+    let (planes, h, w) = (d[0] * d[1], d[2], d[3]);
+    let (ys, xs) = (axis_taps(h, size[0]), axis_taps(w, size[1]));
+    let x = f32_data(x);
+    let src = x.storage::<f32>();
+    let mut out = vec![0.0f32; planes * size[0] * size[1]];
+    if size[0] * size[1] > 0 {
+        out.par_chunks_mut(size[0] * size[1]).enumerate().for_each(|(i, plane)| {
+            let input = &src[i * h * w..(i + 1) * h * w];
+            for (row, &(yl, yh, yw)) in plane.chunks_exact_mut(size[1]).zip(&ys) {
+                let (low, high) = (&input[yl * w..(yl + 1) * w], &input[yh * w..(yh + 1) * w]);
+                for (v, &(xl, xh, xw)) in row.iter_mut().zip(&xs) {
+                    *v = low[xl] * (1.0 - xw) * (1.0 - yw) + low[xh] * xw * (1.0 - yw) + high[xl] * (1.0 - xw) * yw + high[xh] * xw * yw;
+                }
+            }
+        });
+    }
+    FlexTensor::from_data(TensorData::new(out, [d[0], d[1], size[0], size[1]]))
+}
+
+/// The input's gradient `[b, c, h, w]` (`shape`) from the output's: each output's four taps scattered in
+/// burn-flex's order, one task per plane.
+fn resize_backward(grad: &FlexTensor, shape: [usize; 4]) -> FlexTensor {
+    let [b, c, h, w] = shape;
+    let g = dims(grad);
+    let (oh, ow) = (g[2], g[3]);
+    let (ys, xs) = (axis_taps(h, oh), axis_taps(w, ow));
+    let grad = f32_data(grad);
+    let src = grad.storage::<f32>();
+    let mut out = vec![0.0f32; b * c * h * w];
+    if oh * ow > 0 && h * w > 0 {
+        out.par_chunks_mut(h * w).enumerate().for_each(|(i, plane)| {
+            let gp = &src[i * oh * ow..(i + 1) * oh * ow];
+            for (row, &(yl, yh, yw)) in gp.chunks_exact(ow).zip(&ys) {
+                for (&gv, &(xl, xh, xw)) in row.iter().zip(&xs) {
+                    plane[yl * w + xl] += gv * (1.0 - xw) * (1.0 - yw);
+                    plane[yl * w + xh] += gv * xw * (1.0 - yw);
+                    plane[yh * w + xl] += gv * (1.0 - xw) * yw;
+                    plane[yh * w + xh] += gv * xw * yw;
+                }
+            }
+        });
+    }
+    FlexTensor::from_data(TensorData::new(out, shape))
 }
 
 /// Rotated RoI Align's sampling: bilinear, zero padding, `align_corners = false`.
@@ -765,6 +873,24 @@ mod tests {
         let df = close(features.grad(&g_ours).expect("features"), features.grad(&g_theirs).expect("features"));
         let dg = close(grid.grad(&g_ours).expect("grid"), grid.grad(&g_theirs).expect("grid"));
         assert!(df < 1e-5 && dg < 1e-4, "features {df}, grid {dg}");
+    }
+
+    /// The resampling equals burn-flex's `interpolate` bit for bit, forward and backward, up and down, on the
+    /// streams' sizes and odd ones.
+    #[test]
+    fn resize_matches_burn_flex_bit_for_bit() {
+        let device = Device::flex().autodiff();
+        for (input, size) in [([2, 3, 7, 11], [25, 44]), ([1, 4, 50, 88], [25, 44]), ([2, 2, 13, 22], [25, 44]), ([1, 3, 5, 4], [5, 4]), ([1, 2, 6, 9], [2, 3])] {
+            let x = Tensor::<4>::random(input, Distribution::Uniform(-1.0, 1.0), &device).require_grad();
+            let ours = resize_bilinear(x.clone(), size);
+            let options = InterpolateOptions::new(InterpolateMode::Bilinear).with_align_corners(false).with_output_size(size);
+            let theirs = burn::tensor::module::interpolate(x.clone(), options);
+            assert_eq!(ours.clone().inner().into_data(), theirs.clone().inner().into_data(), "{input:?} -> {size:?}");
+            let weights = Tensor::<4>::random(ours.dims(), Distribution::Uniform(-1.0, 1.0), &device);
+            let g_ours = x.grad(&(ours * weights.clone()).sum().backward()).expect("grad");
+            let g_theirs = x.grad(&(theirs * weights).sum().backward()).expect("grad");
+            assert_eq!(g_ours.into_data(), g_theirs.into_data(), "{input:?} -> {size:?}: gradient");
+        }
     }
 
     /// Empty inputs (no sample points, no samples) give empty outputs and zero gradients, as burn's do.
