@@ -635,8 +635,8 @@ fn to_columns(g: &Geometry, t: &[f32], channels: usize, c: Chunk) -> Vec<f32> {
 
 /// `dst (m x n, row-major) (= or +=) lhs (m x k) * rhs (k x n)`, with explicit element strides.
 #[allow(clippy::too_many_arguments)]
-fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], accumulate: bool, lhs: &[f32], lhs_rs: usize, lhs_cs: usize, rhs: &[f32], rhs_rs: usize, rhs_cs: usize) {
-    assert!(dst.len() >= m * n);
+fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], dst_rs: usize, accumulate: bool, lhs: &[f32], lhs_rs: usize, lhs_cs: usize, rhs: &[f32], rhs_rs: usize, rhs_cs: usize) {
+    assert!(dst_rs >= n && (m == 0 || n == 0 || (m - 1) * dst_rs + n <= dst.len()));
     assert!(m == 0 || k == 0 || (m - 1) * lhs_rs + (k - 1) * lhs_cs < lhs.len());
     assert!(n == 0 || k == 0 || (k - 1) * rhs_rs + (n - 1) * rhs_cs < rhs.len());
     // SAFETY: the asserts above keep every element gemm reads or writes inside the three slices, and `dst`
@@ -648,7 +648,7 @@ fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], accumulate: bool, lh
             k,
             dst.as_mut_ptr(),
             1,
-            n as isize,
+            dst_rs as isize,
             accumulate,
             lhs.as_ptr(),
             lhs_cs as isize,
@@ -691,8 +691,13 @@ pub fn forward_gemm(x: &FlexTensor, w: &FlexTensor, options: &ConvOptions<2>) ->
         let (n, pc) = (c.n(&g), c.pc(&g));
         cols.resize(k * n, 0.0);
         im2col(&g, xs, c, &mut cols);
+        if c.b1 - c.b0 == 1 {
+            // One sample: the GEMM writes its rows oy0..oy1 of each output channel in place.
+            gemm_into(g.c_out, n, k, &mut y[c.b0 * g.c_out * p + c.oy0 * g.ow..], p, false, ws, k, 1, &cols, n, 1);
+            continue;
+        }
         yc.resize(g.c_out * n, 0.0);
-        gemm_into(g.c_out, n, k, &mut yc, false, ws, k, 1, &cols, n, 1);
+        gemm_into(g.c_out, n, k, &mut yc, n, false, ws, k, 1, &cols, n, 1);
         // [c_out, n] -> each sample's rows oy0..oy1 of its [c_out, P] block.
         let yc = &yc;
         y[c.b0 * g.c_out * p..c.b1 * g.c_out * p].par_chunks_mut(p).enumerate().for_each(|(i, dst)| {
@@ -718,9 +723,11 @@ fn weight_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOp
         let n = c.n(&g);
         cols.resize(k * n, 0.0);
         im2col(&g, xs, c, &mut cols);
-        let dyc = to_columns(&g, dys, g.c_out, c);
+        // dY's columns of the chunk, `[c_out, n]`: in place for one sample (row stride P), else gathered.
+        let gathered = (c.b1 - c.b0 > 1).then(|| to_columns(&g, dys, g.c_out, c));
+        let (dyc, dyc_rs) = gathered.as_deref().map_or((&dys[c.b0 * g.c_out * g.p() + c.oy0 * g.ow..], g.p()), |d| (d, n));
         // dW (c_out x K) (+)= dY (c_out x n) * cols^T (n x K); cols^T's (j, k) is cols[k * n + j].
-        gemm_into(g.c_out, k, n, &mut dw, i > 0, &dyc, n, 1, &cols, 1, n);
+        gemm_into(g.c_out, k, n, &mut dw, k, i > 0, dyc, dyc_rs, 1, &cols, 1, n);
     }
     FlexTensor::from_data(TensorData::new(dw, [g.c_out, g.c_in, g.kh, g.kw]))
 }
@@ -739,10 +746,11 @@ fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOpt
     let mut dcols = Vec::new();
     for c in chunks(&g) {
         let (n, pc) = (c.n(&g), c.pc(&g));
-        let dyc = to_columns(&g, dys, g.c_out, c);
+        let gathered = (c.b1 - c.b0 > 1).then(|| to_columns(&g, dys, g.c_out, c));
+        let (dyc, dyc_rs) = gathered.as_deref().map_or((&dys[c.b0 * g.c_out * g.p() + c.oy0 * g.ow..], g.p()), |d| (d, n));
         // dcols (K x n) = W^T (K x c_out) * dY (c_out x n); W^T's (k, co) is W[co * K + k].
         dcols.resize(k * n, 0.0);
-        gemm_into(k, n, g.c_out, &mut dcols, false, ws, 1, k, &dyc, n, 1);
+        gemm_into(k, n, g.c_out, &mut dcols, n, false, ws, 1, k, dyc, dyc_rs, 1);
         let dcols = &dcols[..];
         // col2im: each (sample, input channel) plane by one task, its taps and rows in a fixed order.
         dx[c.b0 * g.c_in * plane..c.b1 * g.c_in * plane].par_chunks_mut(plane).enumerate().for_each(|(i, out)| {
