@@ -8,12 +8,14 @@ Usage:
         [--x-min-m X] [--y-min-m Y] [--actors 20]
 
 Prints exactly one line of JSON on stdout:
-    {"preset": "cpu", "params": <int>, "forward_ms": <median>, "train_step_ms": <median>,
-     "torch": "<torch.__version__>", "threads": <int>}
+    {"preset": "cpu", "params": <int>, "forward_ms": <median>, "backbone_ms": <median>, "second_ms": <median>,
+     "train_step_ms": <median>, "torch": "<torch.__version__>", "threads": <int>}
 
 - forward_ms: a no-grad forward of one sample: backbone + header, then the second stage (Rotated RoI Align via
   F.grid_sample, CNN_R, the initial-output MLP, K GNN steps) on `--actors` fixed boxes. Detection decoding
   (top-k + NMS) is not part of it: the second stage runs on the fixed boxes.
+- backbone_ms, second_ms: the forward's two parts, each timed alone (backbone + header; the second stage on
+  the backbone's features).
 - train_step_ms: forward + loss + backward + Adam step on that sample, the second stage on the same boxes
   (as the Rust trainer does while scheduled sampling feeds ground-truth boxes).
 
@@ -687,6 +689,11 @@ def main():
 
     model.eval()
     forward_ms = median_ms(forward, a.warmup, a.iters)
+    # The forward's parts, each timed alone (as `harness bench model` times burn's).
+    with torch.no_grad():
+        features = model.backbone(lidar, map_)[0][0:1]
+        backbone_ms = median_ms(lambda: model.backbone(lidar, map_), a.warmup, a.iters)
+        second_ms = median_ms(lambda: model.second(features, boxes), a.warmup, a.iters)
 
     model.train()
     optim = torch.optim.Adam(model.parameters(), lr=cfg["base_lr"] * cfg["batch_size"], betas=(0.9, 0.999), eps=1e-5)
@@ -706,6 +713,8 @@ def main():
         "preset": a.preset,
         "params": params,
         "forward_ms": round(forward_ms, 3),
+        "backbone_ms": round(backbone_ms, 3),
+        "second_ms": round(second_ms, 3),
         "train_step_ms": round(train_step_ms, 3),
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),

@@ -72,7 +72,7 @@ fn median_ms(mut f: impl FnMut(), warmup: usize, iters: usize) -> f64 {
 struct Side {
     params: usize,
     forward_ms: f64,
-    /// The forward's parts (ours only): input tensors, backbone + header, second stage, ms.
+    /// The forward's parts: input tensors (ours only; 0 for the peer), backbone + header, second stage, ms.
     split: Option<[f64; 3]>,
     train_ms: f64,
 }
@@ -151,7 +151,12 @@ fn peer(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize) -> Resul
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).with_context(|| format!("{}: not one JSON line: {}", script.display(), String::from_utf8_lossy(&out.stdout)))?;
     let num = |k: &str| v.get(k).and_then(serde_json::Value::as_f64).with_context(|| format!("{}: no '{k}'", script.display()));
     let torch = v.get("torch").and_then(serde_json::Value::as_str).unwrap_or("?").to_string();
-    Ok((Side { params: num("params")? as usize, forward_ms: num("forward_ms")?, train_ms: num("train_step_ms")?, split: None }, torch))
+    // The peer's parts (no input-tensor step: its input is built once, outside the timing).
+    let split = match (num("backbone_ms"), num("second_ms")) {
+        (Ok(b), Ok(s)) => Some([0.0, b, s]),
+        _ => None,
+    };
+    Ok((Side { params: num("params")? as usize, forward_ms: num("forward_ms")?, train_ms: num("train_step_ms")?, split }, torch))
 }
 
 /// `harness bench model`.
@@ -178,6 +183,9 @@ pub fn bench_model(presets: &[String], variant: &str, actors: usize, warmup: usi
         }
         let (t, version) = peer(&cfg, actors, warmup, iters)?;
         println!("  {p:<6} torch {version:<7} params {:>10}  forward {:>8.1} ms  train step {:>8.1} ms", t.params, t.forward_ms, t.train_ms);
+        if let Some([_, header, second]) = t.split {
+            println!("  {p:<6} torch forward, each part timed alone:                    backbone + header {header:.1} ms, second stage {second:.1} ms");
+        }
         println!(
             "  {p:<6} ratio burn/torch          forward {:>8.2}     train step {:>8.2}     (target <= 1.00){}",
             o.forward_ms / t.forward_ms,

@@ -53,7 +53,7 @@ enum BenchWhat {
         #[arg(long, default_value_t = 20)]
         actors: usize,
         /// Untimed repetitions first.
-        #[arg(long, default_value_t = 2)]
+        #[arg(long, default_value_t = 5)]
         warmup: usize,
         /// Timed repetitions (the median is reported).
         #[arg(long, default_value_t = 5)]
