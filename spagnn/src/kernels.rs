@@ -455,17 +455,6 @@ impl Geometry {
     fn p(&self) -> usize {
         self.oh * self.ow
     }
-
-    /// For kernel tap `k` along dimension 0 (rows) or 1 (columns): the output indices `lo..hi` that read
-    /// inside the input, and the input index of output index 0 (`o` reads `o * stride + offset`).
-    #[inline]
-    fn valid(&self, dim: usize, k: usize) -> (usize, usize, isize) {
-        let (s, size, out) = if dim == 0 { (self.stride[0], self.h, self.oh) } else { (self.stride[1], self.w, self.ow) };
-        let offset = (k * self.dil[dim]) as isize - self.pad[dim] as isize;
-        let lo = if offset >= 0 { 0 } else { (-offset as usize).div_ceil(s) };
-        let hi = if (size as isize) <= offset { 0 } else { ((size as isize - offset) as usize).div_ceil(s).min(out) };
-        (lo.min(hi), hi, offset)
-    }
 }
 
 /// Whether this module's kernels take the convolution: f32, ungrouped, symmetric padding.
@@ -545,80 +534,117 @@ fn chunks(g: &Geometry) -> Vec<Chunk> {
 /// `(b - b0) pc + (oy - oy0) w_out + ox`. Each input channel's rows are one task.
 fn im2col(g: &Geometry, x: &[f32], c: Chunk, cols: &mut [f32]) {
     let (plane, pc, n) = (g.h * g.w, c.pc(g), c.n(g));
-    cols.par_chunks_mut(g.kh * g.kw * n).enumerate().for_each(|(ci, rows)| {
-        let mut padded = Vec::new();
+    cols.par_chunks_mut(g.kh * g.kw * n).enumerate().for_each_init(Vec::new, |padded, (ci, rows)| {
         for b in c.b0..c.b1 {
-            im2col_channel(g, &x[(b * g.c_in + ci) * plane..][..plane], rows, n, (b - c.b0) * pc, c, &mut padded);
+            im2col_channel(g, &x[(b * g.c_in + ci) * plane..][..plane], rows, n, (b - c.b0) * pc, c, padded);
         }
     });
 }
 
-/// One input channel's `k_h k_w` rows of one sample's rows `oy0..oy1`: row `r` at `rows[r * n + offset..]`.
-///
-/// The plane is first copied into `padded` with its zero border, each padded row split by column phase
-/// (`q mod s_x` for padded column `q` and horizontal stride `s_x`; one phase at stride 1): tap `kx` of
-/// output column `ox` reads padded column `ox s_x + kx d_x`, which is element `ox + (kx d_x) / s_x` of phase
-/// `(kx d_x) mod s_x`. So every output row is one contiguous copy, at any stride, with no bounds to work out.
-fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize, c: Chunk, padded: &mut Vec<f32>) {
-    let pc = c.pc(g);
-    let [pad_y, pad_x] = g.pad;
-    let [sy, sx] = g.stride;
-    // The padded rows and columns the taps reach: up to (o - 1) s + (k - 1) d.
-    let ph = ((g.oh.max(1) - 1) * sy + (g.kh - 1) * g.dil[0] + 1).max(g.h + pad_y);
-    let pw = ((g.ow.max(1) - 1) * sx + (g.kw - 1) * g.dil[1] + 1).max(g.w + pad_x);
-    let seg = pw.div_ceil(sx); // one phase of one padded row
+/// The padded plane's rows and the length of one phase of a row ([`pack`]): the taps reach padded rows and
+/// columns up to `(o - 1) s + (k - 1) d`.
+fn padded_dims(g: &Geometry) -> (usize, usize) {
+    let ph = ((g.oh.max(1) - 1) * g.stride[0] + (g.kh - 1) * g.dil[0] + 1).max(g.h + g.pad[0]);
+    let pw = ((g.ow.max(1) - 1) * g.stride[1] + (g.kw - 1) * g.dil[1] + 1).max(g.w + g.pad[1]);
+    (ph, pw.div_ceil(g.stride[1]))
+}
+
+/// For phase `p` of a padded row: the first input column it holds and that column's element in the phase
+/// (phase `p` holds the input columns `x` with `(x + pad_x) mod s_x = p`, at element `(x + pad_x) / s_x`).
+fn phase_start(g: &Geometry, p: usize) -> (usize, usize) {
+    let (sx, pad_x) = (g.stride[1], g.pad[1]);
+    let x0 = (p + sx - pad_x % sx) % sx;
+    (x0, (x0 + pad_x) / sx)
+}
+
+/// `plane` (`h x w`) into `padded`, with its zero border, each padded row split by column phase (`q mod s_x`
+/// for padded column `q` and horizontal stride `s_x`; one phase at stride 1). Tap `kx` of output column `ox`
+/// reads padded column `ox s_x + kx d_x`, which is element `ox + (kx d_x) / s_x` of phase `(kx d_x) mod s_x`:
+/// each output row of a tap is one contiguous run of a phase, at any stride.
+fn pack(g: &Geometry, plane: &[f32], padded: &mut Vec<f32>) {
+    let (ph, seg) = padded_dims(g);
+    let sx = g.stride[1];
     padded.clear();
     padded.resize(ph * sx * seg, 0.0);
-    for (y, line) in src.chunks_exact(g.w).enumerate() {
-        let dst = &mut padded[(y + pad_y) * sx * seg..][..sx * seg];
+    for (y, line) in plane.chunks_exact(g.w).enumerate() {
+        let dst = &mut padded[(y + g.pad[0]) * sx * seg..][..sx * seg];
         if sx == 1 {
-            dst[pad_x..pad_x + g.w].copy_from_slice(line);
-        } else {
-            // Phase p holds input columns x with (x + pad_x) mod s_x = p, from element (x + pad_x) / s_x on.
-            for p in 0..sx {
-                let x0 = (p + sx - pad_x % sx) % sx;
-                if x0 >= g.w {
-                    continue;
-                }
-                let to = &mut dst[p * seg + (x0 + pad_x) / sx..(p + 1) * seg];
-                for (d, v) in to.iter_mut().zip(line[x0..].iter().step_by(sx)) {
+            dst[g.pad[1]..g.pad[1] + g.w].copy_from_slice(line);
+            continue;
+        }
+        for p in 0..sx {
+            let (x0, e0) = phase_start(g, p);
+            if x0 < g.w {
+                for (d, v) in dst[p * seg + e0..(p + 1) * seg].iter_mut().zip(line[x0..].iter().step_by(sx)) {
                     *d = *v;
                 }
             }
         }
     }
+}
+
+/// The inverse of [`pack`] on the interior: `padded`'s input positions back into `plane`.
+fn unpack(g: &Geometry, padded: &[f32], plane: &mut [f32]) {
+    let (_, seg) = padded_dims(g);
+    let sx = g.stride[1];
+    for (y, line) in plane.chunks_exact_mut(g.w).enumerate() {
+        let src = &padded[(y + g.pad[0]) * sx * seg..][..sx * seg];
+        if sx == 1 {
+            line.copy_from_slice(&src[g.pad[1]..g.pad[1] + g.w]);
+            continue;
+        }
+        for p in 0..sx {
+            let (x0, e0) = phase_start(g, p);
+            if x0 < g.w {
+                for (v, d) in line[x0..].iter_mut().step_by(sx).zip(&src[p * seg + e0..(p + 1) * seg]) {
+                    *v = *d;
+                }
+            }
+        }
+    }
+}
+
+/// Where output row `oy` of tap `(ky, kx)` starts in the packed plane.
+#[inline]
+fn tap_row(g: &Geometry, seg: usize, ky: usize, kx: usize, oy: usize) -> usize {
+    let sx = g.stride[1];
+    let y = oy * g.stride[0] + ky * g.dil[0];
+    (y * sx + (kx * g.dil[1]) % sx) * seg + (kx * g.dil[1]) / sx
+}
+
+/// One input channel's `k_h k_w` rows of one sample's rows `oy0..oy1`: row `r` at `rows[r * n + offset..]`.
+/// The plane is [`pack`]ed first, so every output row is one contiguous copy.
+fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize, c: Chunk, padded: &mut Vec<f32>) {
+    let (pc, (_, seg)) = (c.pc(g), padded_dims(g));
+    pack(g, src, padded);
     for ky in 0..g.kh {
         for kx in 0..g.kw {
             let row = &mut rows[(ky * g.kw + kx) * n + offset..][..pc];
-            let (phase, shift) = ((kx * g.dil[1]) % sx, (kx * g.dil[1]) / sx);
             for (out, oy) in row.chunks_exact_mut(g.ow).zip(c.oy0..c.oy1) {
-                let y = oy * sy + ky * g.dil[0];
-                out.copy_from_slice(&padded[(y * sx + phase) * seg + shift..][..g.ow]);
+                out.copy_from_slice(&padded[tap_row(g, seg, ky, kx, oy)..][..g.ow]);
             }
         }
     }
 }
 
 /// col2im of one input channel of one sample's rows `oy0..oy1`: its `k_h k_w` rows (at
-/// `rows[r * n + offset..]`) added into its plane, in a fixed order.
-fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, c: Chunk, out: &mut [f32]) {
-    let pc = c.pc(g);
+/// `rows[r * n + offset..]`) added into its plane. The plane is [`pack`]ed, each row of each tap added to
+/// its contiguous run, and the interior unpacked: every input element gets its taps' terms in the same
+/// order, (ky, kx), onto its value (the previous bands' sum), as an unpadded scatter would add them.
+fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, c: Chunk, out: &mut [f32], padded: &mut Vec<f32>) {
+    let (pc, (_, seg)) = (c.pc(g), padded_dims(g));
+    pack(g, out, padded);
     for ky in 0..g.kh {
-        let (ylo, yhi, yoff) = g.valid(0, ky);
         for kx in 0..g.kw {
-            let (xlo, xhi, xoff) = g.valid(1, kx);
             let row = &rows[(ky * g.kw + kx) * n + offset..][..pc];
-            for oy in ylo.max(c.oy0)..yhi.min(c.oy1) {
-                let iy = (oy as isize * g.stride[0] as isize + yoff) as usize;
-                let line = &mut out[iy * g.w..(iy + 1) * g.w];
-                let src = &row[(oy - c.oy0) * g.ow + xlo..(oy - c.oy0) * g.ow + xhi];
-                let start = (xlo as isize * g.stride[1] as isize + xoff) as usize;
-                for (j, v) in src.iter().enumerate() {
-                    line[start + j * g.stride[1]] += v;
+            for (src, oy) in row.chunks_exact(g.ow).zip(c.oy0..c.oy1) {
+                for (d, v) in padded[tap_row(g, seg, ky, kx, oy)..][..g.ow].iter_mut().zip(src) {
+                    *d += v;
                 }
             }
         }
     }
+    unpack(g, padded, out);
 }
 
 /// A chunk of `[b, c, h_out w_out]` as `[c, n]` (sample after sample along the columns).
@@ -753,9 +779,9 @@ fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOpt
         gemm_into(k, n, g.c_out, &mut dcols, n, false, ws, 1, k, dyc, dyc_rs, 1);
         let dcols = &dcols[..];
         // col2im: each (sample, input channel) plane by one task, its taps and rows in a fixed order.
-        dx[c.b0 * g.c_in * plane..c.b1 * g.c_in * plane].par_chunks_mut(plane).enumerate().for_each(|(i, out)| {
+        dx[c.b0 * g.c_in * plane..c.b1 * g.c_in * plane].par_chunks_mut(plane).enumerate().for_each_init(Vec::new, |padded, (i, out)| {
             let (b, ci) = (i / g.c_in, i % g.c_in);
-            col2im_channel(&g, &dcols[ci * rows * n..(ci + 1) * rows * n], n, b * pc, c, out);
+            col2im_channel(&g, &dcols[ci * rows * n..(ci + 1) * rows * n], n, b * pc, c, out, padded);
         });
     }
     FlexTensor::from_data(TensorData::new(dx, [g.batch, g.c_in, g.h, g.w]))
