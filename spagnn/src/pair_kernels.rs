@@ -10,9 +10,9 @@
 //! gradient is summed over its receivers in a fixed order, so results are bit-reproducible at any thread
 //! count.
 //!
-//! The forward pass repeats burn's arithmetic operation by operation (f32, the same order, the same std
-//! functions), so it gives the burn path's values; the test checks this to 1 ulp-level tolerance, and the
-//! gradient against burn's autodiff. Only the states are differentiated: the boxes are constants of the graph
+//! The forward pass repeats burn's arithmetic operation by operation (f32, the same order), except that the
+//! heading features are the sine and cosine of `eta + d` itself rather than of its `atan2`-wrapped copy; the
+//! test checks the values against burn's ops to 1e-6 relative, and the gradient against burn's autodiff. Only the states are differentiated: the boxes are constants of the graph
 //! (the detections or ground-truth boxes); [`moved_state_features`] keeps tracked boxes, and everything off
 //! `flex`, on the burn path.
 
@@ -124,7 +124,6 @@ struct Moved {
     sigma_x: f32,
     sigma_y: f32,
     rho: f32,
-    eta: f32,
 }
 
 /// One step `x` (`mu_x, mu_y, sigma_x, sigma_y, rho, eta, kappa`) of u's state moved by `p`, as features.
@@ -144,16 +143,16 @@ fn moved(p: &Pair, x: &[f32]) -> Moved {
     let new_sigma_x = var_x.max(MIN_VARIANCE).sqrt();
     let new_sigma_y = var_y.max(MIN_VARIANCE).sqrt();
     let new_rho = cov_xy / (new_sigma_x * new_sigma_y);
-    let shifted = eta + p.d;
-    let new_eta = shifted.sin().atan2(shifted.cos());
+    // The features hold the shifted mean's sine and cosine: those of the wrapped angle that `transform`
+    // computes (`atan2(sin, cos)`), without the round trip through atan2 (equal to float rounding).
+    let (sin_eta, cos_eta) = (eta + p.d).sin_cos();
     Moved {
-        features: [new_mu_x / 10.0, new_mu_y / 10.0, new_sigma_x.ln(), new_sigma_y.ln(), new_rho, new_eta.sin(), new_eta.cos(), kappa.ln()],
+        features: [new_mu_x / 10.0, new_mu_y / 10.0, new_sigma_x.ln(), new_sigma_y.ln(), new_rho, sin_eta, cos_eta, kappa.ln()],
         var_x,
         var_y,
         sigma_x: new_sigma_x,
         sigma_y: new_sigma_y,
         rho: new_rho,
-        eta: new_eta,
     }
 }
 
@@ -188,7 +187,7 @@ fn pair_forward(states: &FlexTensor, boxes: &FlexTensor) -> FlexTensor {
 ///   the floor (else 0, as `clamp_min`'s gradient);
 /// - back through `var_x' = cc a + ss e - 2 cs b`, `var_y' = ss a + cc e + 2 cs b`, `cov' = cs (a - e) +
 ///   (cc - ss) b` to `a = sigma_x^2`, `e = sigma_y^2`, `b = rho sigma_x sigma_y`;
-/// - heading: `eta' = eta + d` (wrapped), `d eta = g_5 cos eta' - g_6 sin eta'`;
+/// - heading: `eta' = eta + d`, `d eta = g_5 cos eta' - g_6 sin eta'`;
 /// - `d kappa = g_7 / kappa`.
 fn pair_backward(states: &FlexTensor, boxes: &FlexTensor, grad: &FlexTensor) -> FlexTensor {
     let [n, steps] = [shape(states)[0], shape(states)[1]];
@@ -223,7 +222,7 @@ fn pair_backward(states: &FlexTensor, boxes: &FlexTensor, grad: &FlexTensor) -> 
                 d[2] += 2.0 * sigma_x * g_a + rho * sigma_y * g_b;
                 d[3] += 2.0 * sigma_y * g_e + rho * sigma_x * g_b;
                 d[4] += sigma_x * sigma_y * g_b;
-                d[5] += g[5] * m.eta.cos() - g[6] * m.eta.sin();
+                d[5] += g[5] * m.features[6] - g[6] * m.features[5];
                 d[6] += g[7] / x[6];
             }
         }
