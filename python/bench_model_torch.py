@@ -688,12 +688,12 @@ def main():
             model(lidar, map_, boxes)
 
     model.eval()
-    forward_ms = median_ms(forward, a.warmup, a.iters)
-    # The forward's parts, each timed alone (as `harness bench model` times burn's).
+    # The forward's parts, each timed alone, then the whole forward (as `harness bench model` times burn's).
     with torch.no_grad():
         features = model.backbone(lidar, map_)[0][0:1]
         backbone_ms = median_ms(lambda: model.backbone(lidar, map_), a.warmup, a.iters)
         second_ms = median_ms(lambda: model.second(features, boxes), a.warmup, a.iters)
+    forward_ms = median_ms(forward, a.warmup, a.iters)
 
     model.train()
     optim = torch.optim.Adam(model.parameters(), lr=cfg["base_lr"] * cfg["batch_size"], betas=(0.9, 0.999), eps=1e-5)

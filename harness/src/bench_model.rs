@@ -84,17 +84,7 @@ fn ours(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize, device: 
     device.seed(0);
     let model = Spagnn::new(cfg, &device);
     let params = model.num_params();
-    let forward_ms = median_ms(
-        || {
-            let (lidar, map) = Spagnn::input_tensors(cfg, &[&s.input], &device);
-            let out = model.header(lidar, map);
-            let states = model.forecast_states(out.features, &boxes);
-            let _ = states.into_data();
-        },
-        warmup,
-        iters,
-    );
-    // Where the forward's time goes: the input tensors, backbone + header, the second stage.
+    // Where the forward's time goes: the input tensors, backbone + header, the second stage, each alone.
     let (lidar, map) = Spagnn::input_tensors(cfg, &[&s.input], &device);
     let input_ms = median_ms(
         || {
@@ -115,6 +105,17 @@ fn ours(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize, device: 
     let second_ms = median_ms(
         || {
             let _ = model.forecast_states(features.clone(), &boxes).into_data();
+        },
+        warmup,
+        iters,
+    );
+    // The whole forward last, after its parts have warmed the allocator and the caches, as the peer does.
+    let forward_ms = median_ms(
+        || {
+            let (lidar, map) = Spagnn::input_tensors(cfg, &[&s.input], &device);
+            let out = model.header(lidar, map);
+            let states = model.forecast_states(out.features, &boxes);
+            let _ = states.into_data();
         },
         warmup,
         iters,
