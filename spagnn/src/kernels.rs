@@ -541,12 +541,11 @@ fn im2col(g: &Geometry, x: &[f32], c: Chunk, cols: &mut [f32]) {
     });
 }
 
-/// The padded plane's rows and the length of one phase of a row ([`pack`]): the taps reach padded rows and
-/// columns up to `(o - 1) s + (k - 1) d`.
-fn padded_dims(g: &Geometry) -> (usize, usize) {
-    let ph = ((g.oh.max(1) - 1) * g.stride[0] + (g.kh - 1) * g.dil[0] + 1).max(g.h + g.pad[0]);
+/// The length of one phase of a padded row ([`pack`]): the taps reach padded columns up to
+/// `(o - 1) s + (k - 1) d`, and the input's up to `w + pad - 1`.
+fn phase_len(g: &Geometry) -> usize {
     let pw = ((g.ow.max(1) - 1) * g.stride[1] + (g.kw - 1) * g.dil[1] + 1).max(g.w + g.pad[1]);
-    (ph, pw.div_ceil(g.stride[1]))
+    pw.div_ceil(g.stride[1])
 }
 
 /// For phase `p` of a padded row: the first input column it holds and that column's element in the phase
@@ -557,17 +556,24 @@ fn phase_start(g: &Geometry, p: usize) -> (usize, usize) {
     (x0, (x0 + pad_x) / sx)
 }
 
-/// `plane` (`h x w`) into `padded`, with its zero border, each padded row split by column phase (`q mod s_x`
-/// for padded column `q` and horizontal stride `s_x`; one phase at stride 1). Tap `kx` of output column `ox`
-/// reads padded column `ox s_x + kx d_x`, which is element `ox + (kx d_x) / s_x` of phase `(kx d_x) mod s_x`:
-/// each output row of a tap is one contiguous run of a phase, at any stride.
-fn pack(g: &Geometry, plane: &[f32], padded: &mut Vec<f32>) {
-    let (ph, seg) = padded_dims(g);
+/// The padded rows `py0..py1` that a chunk's output rows `oy0..oy1` read: `oy s_y + ky d_y` over its taps.
+fn padded_rows(g: &Geometry, c: Chunk) -> (usize, usize) {
+    (c.oy0 * g.stride[0], (c.oy1.max(c.oy0 + 1) - 1) * g.stride[0] + (g.kh - 1) * g.dil[0] + 1)
+}
+
+/// Rows `py0..py1` (of a chunk, [`padded_rows`]) of `plane` (`h x w`) with its zero border, into `padded`,
+/// each padded row split by column phase (`q mod s_x` for padded column `q` and horizontal stride `s_x`; one
+/// phase at stride 1). Tap `kx` of output column `ox` reads padded column `ox s_x + kx d_x`, which is element
+/// `ox + (kx d_x) / s_x` of phase `(kx d_x) mod s_x`: each output row of a tap is one contiguous run of a
+/// phase, at any stride ([`tap_row`]).
+fn pack(g: &Geometry, plane: &[f32], padded: &mut Vec<f32>, (py0, py1): (usize, usize)) {
+    let seg = phase_len(g);
     let sx = g.stride[1];
     padded.clear();
-    padded.resize(ph * sx * seg, 0.0);
-    for (y, line) in plane.chunks_exact(g.w).enumerate() {
-        let dst = &mut padded[(y + g.pad[0]) * sx * seg..][..sx * seg];
+    padded.resize((py1 - py0) * sx * seg, 0.0);
+    for y in py0.max(g.pad[0])..py1.min(g.h + g.pad[0]) {
+        let line = &plane[(y - g.pad[0]) * g.w..][..g.w];
+        let dst = &mut padded[(y - py0) * sx * seg..][..sx * seg];
         if sx == 1 {
             dst[g.pad[1]..g.pad[1] + g.w].copy_from_slice(line);
             continue;
@@ -584,11 +590,12 @@ fn pack(g: &Geometry, plane: &[f32], padded: &mut Vec<f32>) {
 }
 
 /// The inverse of [`pack`] on the interior: `padded`'s input positions back into `plane`.
-fn unpack(g: &Geometry, padded: &[f32], plane: &mut [f32]) {
-    let (_, seg) = padded_dims(g);
+fn unpack(g: &Geometry, padded: &[f32], plane: &mut [f32], (py0, py1): (usize, usize)) {
+    let seg = phase_len(g);
     let sx = g.stride[1];
-    for (y, line) in plane.chunks_exact_mut(g.w).enumerate() {
-        let src = &padded[(y + g.pad[0]) * sx * seg..][..sx * seg];
+    for y in py0.max(g.pad[0])..py1.min(g.h + g.pad[0]) {
+        let line = &mut plane[(y - g.pad[0]) * g.w..][..g.w];
+        let src = &padded[(y - py0) * sx * seg..][..sx * seg];
         if sx == 1 {
             line.copy_from_slice(&src[g.pad[1]..g.pad[1] + g.w]);
             continue;
@@ -604,24 +611,24 @@ fn unpack(g: &Geometry, padded: &[f32], plane: &mut [f32]) {
     }
 }
 
-/// Where output row `oy` of tap `(ky, kx)` starts in the packed plane.
+/// Where output row `oy` of tap `(ky, kx)` starts in a plane packed from padded row `py0` on.
 #[inline]
-fn tap_row(g: &Geometry, seg: usize, ky: usize, kx: usize, oy: usize) -> usize {
+fn tap_row(g: &Geometry, seg: usize, py0: usize, ky: usize, kx: usize, oy: usize) -> usize {
     let sx = g.stride[1];
-    let y = oy * g.stride[0] + ky * g.dil[0];
+    let y = oy * g.stride[0] + ky * g.dil[0] - py0;
     (y * sx + (kx * g.dil[1]) % sx) * seg + (kx * g.dil[1]) / sx
 }
 
 /// One input channel's `k_h k_w` rows of one sample's rows `oy0..oy1`: row `r` at `rows[r * n + offset..]`.
 /// The plane is [`pack`]ed first, so every output row is one contiguous copy.
 fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset: usize, c: Chunk, padded: &mut Vec<f32>) {
-    let (pc, (_, seg)) = (c.pc(g), padded_dims(g));
-    pack(g, src, padded);
+    let (pc, seg, band) = (c.pc(g), phase_len(g), padded_rows(g, c));
+    pack(g, src, padded, band);
     for ky in 0..g.kh {
         for kx in 0..g.kw {
             let row = &mut rows[(ky * g.kw + kx) * n + offset..][..pc];
             for (out, oy) in row.chunks_exact_mut(g.ow).zip(c.oy0..c.oy1) {
-                out.copy_from_slice(&padded[tap_row(g, seg, ky, kx, oy)..][..g.ow]);
+                out.copy_from_slice(&padded[tap_row(g, seg, band.0, ky, kx, oy)..][..g.ow]);
             }
         }
     }
@@ -632,19 +639,19 @@ fn im2col_channel(g: &Geometry, src: &[f32], rows: &mut [f32], n: usize, offset:
 /// its contiguous run, and the interior unpacked: every input element gets its taps' terms in the same
 /// order, (ky, kx), onto its value (the previous bands' sum), as an unpadded scatter would add them.
 fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, c: Chunk, out: &mut [f32], padded: &mut Vec<f32>) {
-    let (pc, (_, seg)) = (c.pc(g), padded_dims(g));
-    pack(g, out, padded);
+    let (pc, seg, band) = (c.pc(g), phase_len(g), padded_rows(g, c));
+    pack(g, out, padded, band);
     for ky in 0..g.kh {
         for kx in 0..g.kw {
             let row = &rows[(ky * g.kw + kx) * n + offset..][..pc];
             for (src, oy) in row.chunks_exact(g.ow).zip(c.oy0..c.oy1) {
-                for (d, v) in padded[tap_row(g, seg, ky, kx, oy)..][..g.ow].iter_mut().zip(src) {
+                for (d, v) in padded[tap_row(g, seg, band.0, ky, kx, oy)..][..g.ow].iter_mut().zip(src) {
                     *d += v;
                 }
             }
         }
     }
-    unpack(g, padded, out);
+    unpack(g, padded, out, band);
 }
 
 /// A chunk of `[b, c, h_out w_out]` as `[c, n]` (sample after sample along the columns).
