@@ -669,7 +669,15 @@ fn to_columns(g: &Geometry, t: &[f32], channels: usize, c: Chunk) -> Vec<f32> {
 /// `dst (m x n, row-major) (= or +=) lhs (m x k) * rhs (k x n)`, with explicit element strides.
 #[allow(clippy::too_many_arguments)]
 fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], dst_rs: usize, accumulate: bool, lhs: &[f32], lhs_rs: usize, lhs_cs: usize, rhs: &[f32], rhs_rs: usize, rhs_cs: usize) {
-    assert!(dst_rs >= n && (m == 0 || n == 0 || (m - 1) * dst_rs + n <= dst.len()));
+    gemm_strided(m, n, k, dst, [dst_rs, 1], accumulate, lhs, [lhs_rs, lhs_cs], rhs, [rhs_rs, rhs_cs]);
+}
+
+/// [`gemm_into`] with the destination's column stride too: `dst[i rs + j cs]`. Distinct `(i, j)` must be
+/// distinct elements (`rs >= n cs` or `cs >= m rs`).
+#[allow(clippy::too_many_arguments)]
+fn gemm_strided(m: usize, n: usize, k: usize, dst: &mut [f32], [dst_rs, dst_cs]: [usize; 2], accumulate: bool, lhs: &[f32], [lhs_rs, lhs_cs]: [usize; 2], rhs: &[f32], [rhs_rs, rhs_cs]: [usize; 2]) {
+    assert!(dst_cs >= 1 && (dst_rs >= n * dst_cs || dst_cs >= m * dst_rs));
+    assert!(m == 0 || n == 0 || (m - 1) * dst_rs + (n - 1) * dst_cs < dst.len());
     assert!(m == 0 || k == 0 || (m - 1) * lhs_rs + (k - 1) * lhs_cs < lhs.len());
     assert!(n == 0 || k == 0 || (k - 1) * rhs_rs + (n - 1) * rhs_cs < rhs.len());
     // SAFETY: the asserts above keep every element gemm reads or writes inside the three slices, and `dst`
@@ -680,7 +688,7 @@ fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], dst_rs: usize, accum
             n,
             k,
             dst.as_mut_ptr(),
-            1,
+            dst_cs as isize,
             dst_rs as isize,
             accumulate,
             lhs.as_ptr(),
@@ -697,6 +705,129 @@ fn gemm_into(m: usize, n: usize, k: usize, dst: &mut [f32], dst_rs: usize, accum
             gemm::Parallelism::Rayon(0),
         );
     }
+}
+
+/// Stride-1 convolutions as shifted GEMMs, without im2col. Each sample's input is copied once into zero-padded
+/// planes `[c_in, ph pw]` (`ph = h + 2 pad_y`, `pw = w + 2 pad_x`). The output is computed on "wide" rows of `pw`
+/// columns (the last `(k_w - 1) d_x` of each row are junk): wide output column `j = oy pw + ox` of tap
+/// `(ky, kx)` reads padded element `j + ky d_y pw + kx d_x` of every channel, so the tap's input is the padded
+/// planes themselves at an offset, a matrix of row stride `ph pw` and column stride 1. The convolution is then
+/// `k_h k_w` GEMMs of depth `c_in` accumulated in tap order, reading the input from cache instead of a 9x larger
+/// im2col matrix written and read back from memory. Wide columns `n_wide = (oh - 1) pw + ow` cover every output.
+///
+/// It pays only when each tap's GEMM is deep: measured on the cpu and paper backbones (2 threads), the header's
+/// first convolution (360 and 720 input channels) got 4 % and 3 % faster as a whole backbone, while taking the
+/// 128- and 256-channel convolutions this way made it slower (nine passes over the output instead of one).
+/// So the forward pass and the weight gradient take it from [`SHIFTED_DEPTH`] input channels, the input
+/// gradient (whose depth per tap is `c_out`) from as many output channels; the rest stay on im2col.
+struct Shifted {
+    ph: usize,
+    pw: usize,
+    n_wide: usize,
+}
+
+impl Shifted {
+    fn new(g: &Geometry) -> Self {
+        let (ph, pw) = (g.h + 2 * g.pad[0], g.w + 2 * g.pad[1]);
+        Self { ph, pw, n_wide: (g.oh.max(1) - 1) * pw + g.ow }
+    }
+
+    fn plane(&self) -> usize {
+        self.ph * self.pw
+    }
+
+    /// The offset of tap `t` (`ky k_w + kx`) in a padded plane.
+    fn offset(&self, g: &Geometry, t: usize) -> usize {
+        (t / g.kw) * g.dil[0] * self.pw + (t % g.kw) * g.dil[1]
+    }
+
+    /// Sample `b` of `x` into zero-padded planes, `[c_in, ph pw]`.
+    fn pad(&self, g: &Geometry, x: &[f32], b: usize) -> Vec<f32> {
+        let mut padded = vec![0.0f32; g.c_in * self.plane()];
+        padded.par_chunks_mut(self.plane()).enumerate().for_each(|(ci, dst)| {
+            let src = &x[(b * g.c_in + ci) * g.h * g.w..][..g.h * g.w];
+            for (y, line) in src.chunks_exact(g.w).enumerate() {
+                dst[(y + g.pad[0]) * self.pw + g.pad[1]..][..g.w].copy_from_slice(line);
+            }
+        });
+        padded
+    }
+
+    /// Sample `b` of `dy` (`[c_out, oh ow]`) on wide rows, `[c_out, n_wide]`, the junk columns zero.
+    fn widen(&self, g: &Geometry, dy: &[f32], b: usize) -> Vec<f32> {
+        let mut wide = vec![0.0f32; g.c_out * self.n_wide];
+        wide.par_chunks_mut(self.n_wide).enumerate().for_each(|(co, dst)| {
+            let src = &dy[(b * g.c_out + co) * g.p()..][..g.p()];
+            for (oy, line) in src.chunks_exact(g.ow).enumerate() {
+                dst[oy * self.pw..][..g.ow].copy_from_slice(line);
+            }
+        });
+        wide
+    }
+}
+
+/// The depth per tap from which a stride-1 convolution takes [`Shifted`] GEMMs.
+const SHIFTED_DEPTH: usize = 320;
+
+/// A stride-1 convolution's forward pass ([`Shifted`]).
+fn forward_shifted(g: &Geometry, xs: &[f32], ws: &[f32]) -> Vec<f32> {
+    let sh = Shifted::new(g);
+    let (k, p, taps) = (g.k(), g.p(), g.kh * g.kw);
+    let mut y = vec![0.0f32; g.batch * g.c_out * p];
+    let mut wide = vec![0.0f32; g.c_out * sh.n_wide];
+    for b in 0..g.batch {
+        let padded = sh.pad(g, xs, b);
+        for t in 0..taps {
+            // wide (c_out x n_wide) (+)= W_t (c_out x c_in, W[co K + ci taps + t]) * X_t (c_in x n_wide).
+            gemm_into(g.c_out, sh.n_wide, g.c_in, &mut wide, sh.n_wide, t > 0, &ws[t..], k, taps, &padded[sh.offset(g, t)..], sh.plane(), 1);
+        }
+        y[b * g.c_out * p..(b + 1) * g.c_out * p].par_chunks_mut(p).zip(wide.par_chunks(sh.n_wide)).for_each(|(dst, src)| {
+            for (oy, line) in dst.chunks_exact_mut(g.ow).enumerate() {
+                line.copy_from_slice(&src[oy * sh.pw..][..g.ow]);
+            }
+        });
+    }
+    y
+}
+
+/// A stride-1 convolution's weight gradient ([`Shifted`]): per tap, `dW_t (c_out x c_in) += dY_wide X_t^T`,
+/// over the samples in order.
+fn weight_grad_shifted(g: &Geometry, xs: &[f32], dys: &[f32]) -> Vec<f32> {
+    let sh = Shifted::new(g);
+    let (k, taps) = (g.k(), g.kh * g.kw);
+    let mut dw = vec![0.0f32; g.c_out * k];
+    for b in 0..g.batch {
+        let (padded, wide) = (sh.pad(g, xs, b), sh.widen(g, dys, b));
+        for t in 0..taps {
+            // X_t^T's (j, ci) is padded[ci plane + offset + j]; dW_t's (co, ci) is dw[co K + ci taps + t].
+            gemm_strided(g.c_out, g.c_in, sh.n_wide, &mut dw[t..], [k, taps], b > 0, &wide, [sh.n_wide, 1], &padded[sh.offset(g, t)..], [1, sh.plane()]);
+        }
+    }
+    dw
+}
+
+/// A stride-1 convolution's input gradient ([`Shifted`]): per tap in order, the padded planes at the tap's
+/// offset `+= W_t^T dY_wide` (the junk columns of `dY_wide` are zero), then the interior.
+fn input_grad_shifted(g: &Geometry, ws: &[f32], dys: &[f32]) -> Vec<f32> {
+    let sh = Shifted::new(g);
+    let (k, taps, plane) = (g.k(), g.kh * g.kw, g.h * g.w);
+    let mut dx = vec![0.0f32; g.batch * g.c_in * plane];
+    let mut padded = vec![0.0f32; g.c_in * sh.plane()];
+    for b in 0..g.batch {
+        let wide = sh.widen(g, dys, b);
+        padded.fill(0.0);
+        for t in 0..taps {
+            // W_t^T's (ci, co) is W[co K + ci taps + t].
+            let off = sh.offset(g, t);
+            gemm_into(g.c_in, sh.n_wide, g.c_out, &mut padded[off..], sh.plane(), true, &ws[t..], taps, k, &wide, sh.n_wide, 1);
+        }
+        dx[b * g.c_in * plane..(b + 1) * g.c_in * plane].par_chunks_mut(plane).zip(padded.par_chunks(sh.plane())).for_each(|(dst, src)| {
+            for (y, line) in dst.chunks_exact_mut(g.w).enumerate() {
+                line.copy_from_slice(&src[(y + g.pad[0]) * sh.pw + g.pad[1]..][..g.w]);
+            }
+        });
+    }
+    dx
 }
 
 /// The forward pass: [`forward_gemm`] where it applies, else burn-flex's own convolution.
@@ -717,6 +848,9 @@ pub fn forward_gemm(x: &FlexTensor, w: &FlexTensor, options: &ConvOptions<2>) ->
     let g = Geometry::new(&xd, &wd, &[xd[0], wd[0], oh, ow], options);
     let (x, w) = (f32_data(x), f32_data(w));
     let (xs, ws) = (x.storage::<f32>(), w.storage::<f32>());
+    if g.stride == [1, 1] && g.c_in >= SHIFTED_DEPTH {
+        return FlexTensor::from_data(TensorData::new(forward_shifted(&g, xs, ws), [g.batch, g.c_out, oh, ow]));
+    }
     let (k, p) = (g.k(), g.p());
     let mut y = vec![0.0f32; g.batch * g.c_out * p];
     let (mut cols, mut yc) = (Vec::new(), Vec::new());
@@ -749,6 +883,9 @@ fn weight_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOp
     let g = Geometry::new(&dims(x), &dims(w), &dims(dy), options);
     let (x, dy) = (f32_data(x), f32_data(dy));
     let (xs, dys) = (x.storage::<f32>(), dy.storage::<f32>());
+    if g.stride == [1, 1] && g.c_in >= SHIFTED_DEPTH {
+        return FlexTensor::from_data(TensorData::new(weight_grad_shifted(&g, xs, dys), [g.c_out, g.c_in, g.kh, g.kw]));
+    }
     let k = g.k();
     let mut dw = vec![0.0f32; g.c_out * k];
     let mut cols = Vec::new();
@@ -773,6 +910,9 @@ fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOpt
     let g = Geometry::new(&dims(x), &dims(w), &dims(dy), options);
     let (w, dy) = (f32_data(w), f32_data(dy));
     let (ws, dys) = (w.storage::<f32>(), dy.storage::<f32>());
+    if g.stride == [1, 1] && g.c_out >= SHIFTED_DEPTH {
+        return FlexTensor::from_data(TensorData::new(input_grad_shifted(&g, ws, dys), [g.batch, g.c_in, g.h, g.w]));
+    }
     let (k, plane) = (g.k(), g.h * g.w);
     let rows = g.kh * g.kw;
     let mut dx = vec![0.0f32; g.batch * g.c_in * plane];
@@ -877,11 +1017,12 @@ mod tests {
     /// The three convolution kernels give the same bits on 1, 2 and 3 threads.
     #[test]
     fn convolutions_are_bit_identical_across_thread_counts() {
-        let options = ConvOptions::new([2, 2], [1, 1], [1, 1], 1);
-        // Two samples (the backbone's batch) and twelve (the second stage's regions).
-        for batch in [2, 12] {
-            let (x, w) = (random([batch, 24, 33, 41], 7), random([40, 24, 3, 3], 8));
-            let dy = random([batch, 40, 17, 21], 9);
+        // im2col at stride 2 and 1, shifted GEMMs at stride 1 from SHIFTED_DEPTH channels; two samples (the
+        // backbone's batch) and twelve (the second stage's regions).
+        for (stride, batch, c, size) in [(2, 2, 24, [33, 41]), (2, 12, 24, [33, 41]), (1, 2, 24, [33, 41]), (1, 2, SHIFTED_DEPTH, [9, 13])] {
+            let options = ConvOptions::new([stride, stride], [1, 1], [1, 1], 1);
+            let (x, w) = (random([batch, c, size[0], size[1]], 7), random([c + 16, c, 3, 3], 8));
+            let dy = random([batch, c + 16, (size[0] - 1) / stride + 1, (size[1] - 1) / stride + 1], 9);
             let run = |threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
                 pool.install(|| {
@@ -931,6 +1072,28 @@ mod tests {
             let g_ours = x.grad(&(ours * weights.clone()).sum().backward()).expect("grad");
             let g_theirs = x.grad(&(theirs * weights).sum().backward()).expect("grad");
             assert_eq!(g_ours.into_data(), g_theirs.into_data(), "{input:?} -> {size:?}: gradient");
+        }
+    }
+
+    /// The shifted GEMMs (stride 1, from SHIFTED_DEPTH channels) give burn-flex's convolution and gradients, with
+    /// and without dilation, on uneven padding, and for a 1 x 1 kernel.
+    #[test]
+    fn shifted_gemms_match_burn_flex() {
+        let d = SHIFTED_DEPTH;
+        type Case = ([usize; 4], [usize; 4], [usize; 2], [usize; 2]);
+        let cases: [Case; 3] = [([2, d, 6, 7], [d, d, 3, 3], [1, 1], [1, 1]), ([1, d + 10, 9, 8], [d + 1, d + 10, 3, 3], [2, 1], [2, 1]), ([1, d, 5, 4], [d, d, 1, 1], [0, 0], [1, 1])];
+        for (i, (xs, wsh, pad, dil)) in cases.into_iter().enumerate() {
+            let options = ConvOptions::new([1, 1], pad, dil, 1);
+            let (x, w) = (random(xs, 30 + i as u64), random(wsh, 40 + i as u64));
+            let y = Flex::conv2d(x.clone(), w.clone(), None, options.clone());
+            let dy = random(y.shape().dims(), 50 + i as u64);
+            let y_ours = forward_gemm(&x, &w, &options);
+            assert!(max_diff(&y_ours, &y) < 1e-3, "case {i}: forward off by {}", max_diff(&y_ours, &y));
+            let dx_ref = Flex::conv2d_x_backward(x.clone(), w.clone(), dy.clone(), options.clone());
+            let dw_ref = Flex::conv2d_weight_backward(x.clone(), w.clone(), dy.clone(), options.clone());
+            let (dx, dw) = (input_grad(&x, &w, &dy, &options), weight_grad(&x, &w, &dy, &options));
+            assert!(max_diff(&dx, &dx_ref) < 1e-3, "case {i}: input gradient off by {}", max_diff(&dx, &dx_ref));
+            assert!(max_diff(&dw, &dw_ref) < 1e-3, "case {i}: weight gradient off by {}", max_diff(&dw, &dw_ref));
         }
     }
 
