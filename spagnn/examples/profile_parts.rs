@@ -62,7 +62,8 @@ fn main() {
             "header" => drop(model.header(lidar.clone(), map.clone()).features.into_data()),
             "second" => drop(model.forecast_states(features.clone(), &boxes).into_data()),
             _ => {
-                let out = model.header(lidar.clone(), map.clone());
+                let (lidar, map) = Spagnn::input_tensors(&cfg, &[&s.input], &device);
+                let out = model.header(lidar, map);
                 drop(model.forecast_states(out.features, &boxes).into_data());
             }
         }
