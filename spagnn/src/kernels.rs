@@ -54,7 +54,11 @@ pub trait ConvKernels: Backend {
 
     /// `grid_sample_2d` of `features` `[b, c, h, w]` at `grid` `[b, h_out, w_out, 2]`: bilinear, zero padding,
     /// `align_corners = false` (Rotated RoI Align's sampling).
-    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self>;
+    ///
+    /// With `regions` > 1 the grid's rows are `regions` blocks of `h_out / regions` (one region each) and the
+    /// output is region-major, `[b regions, c, h_out / regions, w_out]` (Rotated RoI Align's layout), written
+    /// so directly instead of transposed afterwards.
+    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>, regions: usize) -> FloatTensor<Self>;
 
     /// Bilinear resampling of `x` `[b, c, h, w]` to `[b, c, size[0], size[1]]`, `align_corners = false` (the
     /// streams' multi-resolution concatenation).
@@ -70,8 +74,8 @@ impl ConvKernels for Flex {
         conv_forward(x, weight, options)
     }
 
-    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self> {
-        grid_sample_forward(features, grid)
+    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>, regions: usize) -> FloatTensor<Self> {
+        grid_sample_forward(features, grid, regions)
     }
 }
 
@@ -136,20 +140,20 @@ impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
         }
     }
 
-    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>) -> FloatTensor<Self> {
+    fn grid_sample_bilinear(features: FloatTensor<Self>, grid: FloatTensor<Self>, regions: usize) -> FloatTensor<Self> {
         #[derive(Debug)]
         struct GridSampleBackward;
 
         impl Backward<Flex, 2> for GridSampleBackward {
-            type State = (NodeId, NodeId);
+            type State = (NodeId, NodeId, usize);
 
             fn backward(self, ops: Ops<Self::State, 2>, grads: &mut Gradients, checkpointer: &mut Checkpointer) {
                 let [node_features, node_grid] = ops.parents;
                 let grad = grads.consume::<Flex>(&ops.node);
-                let (features_state, grid_state) = ops.state;
+                let (features_state, grid_state, regions) = ops.state;
                 let features: FlexTensor = checkpointer.retrieve_node_output(features_state);
                 let grid: FlexTensor = checkpointer.retrieve_node_output(grid_state);
-                let (d_features, d_grid) = grid_sample_backward(&features, &grid, &grad, node_features.is_some(), node_grid.is_some());
+                let (d_features, d_grid) = grid_sample_backward(&features, &grid, &grad, regions, node_features.is_some(), node_grid.is_some());
                 if let (Some(node), Some(d)) = (node_features, d_features) {
                     grads.register::<Flex>(node.id, d);
                 }
@@ -163,10 +167,10 @@ impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
             OpsKind::Tracked(mut prep) => {
                 let features_state = prep.checkpoint(&features);
                 let grid_state = prep.checkpoint(&grid);
-                let out = grid_sample_forward(features.into_primitive(), grid.into_primitive());
-                prep.finish((features_state, grid_state), out)
+                let out = grid_sample_forward(features.into_primitive(), grid.into_primitive(), regions);
+                prep.finish((features_state, grid_state, regions), out)
             }
-            OpsKind::UnTracked(prep) => prep.finish(grid_sample_forward(features.into_primitive(), grid.into_primitive())),
+            OpsKind::UnTracked(prep) => prep.finish(grid_sample_forward(features.into_primitive(), grid.into_primitive(), regions)),
         }
     }
 }
@@ -283,8 +287,50 @@ pub fn grid_sample(features: Tensor<4>, grid: Tensor<4>) -> Tensor<4> {
     if !is_flex(&features.device()) || burn_grads() || features.dtype() != DType::F32 || grid.dtype() != DType::F32 {
         return features.grid_sample_2d(grid, sample_options());
     }
-    let out = <burn::backend::Dispatch as ConvKernels>::grid_sample_bilinear(features.into_dispatch(), grid.into_dispatch());
+    let out = <burn::backend::Dispatch as ConvKernels>::grid_sample_bilinear(features.into_dispatch(), grid.into_dispatch(), 1);
     Tensor::from_dispatch(out)
+}
+
+/// Rotated RoI Align's sampling of `regions` regions per sample: `grid` `[b, regions h_r, w_r, 2]` (region after
+/// region along the rows) -> `[b regions, c, h_r, w_r]`. On `flex` the kernel writes this layout directly (the
+/// paper preset's 20 regions of 256 channels made the transpose after `grid_sample_2d` a 21 MB copy each way).
+pub fn roi_sample(features: Tensor<4>, grid: Tensor<4>, regions: usize) -> Tensor<4> {
+    let [b, c, _, _] = features.dims();
+    let [_, gh, gw, _] = grid.dims();
+    let direct = is_flex(&features.device()) && !burn_grads() && features.dtype() == DType::F32 && grid.dtype() == DType::F32;
+    if !direct || regions == 0 || gh % regions != 0 {
+        let rows = if regions == 0 { 0 } else { gh / regions };
+        let sampled = grid_sample(features, grid).reshape([b, c, regions, rows, gw]);
+        return sampled.swap_dims(1, 2).reshape([b * regions, c, rows, gw]);
+    }
+    let out = <burn::backend::Dispatch as ConvKernels>::grid_sample_bilinear(features.into_dispatch(), grid.into_dispatch(), regions);
+    Tensor::from_dispatch(out)
+}
+
+/// Element `(bi, ci, j)` of a sampling over `p` points per sample, `c` channels, in the region-major layout
+/// of `regions` regions of `p / regions` points (the plain `[b, c, p]` layout for one region).
+#[inline]
+fn sample_index(bi: usize, ci: usize, j: usize, c: usize, p: usize, regions: usize) -> usize {
+    let q = p / regions;
+    ((bi * regions + j / q) * c + ci) * q + j % q
+}
+
+/// `[b, c, p]` data in region-major order (`to_regions`), or back.
+fn reorder_regions<T: Copy + Default>(data: &[T], b: usize, c: usize, p: usize, regions: usize, to_regions: bool) -> Vec<T> {
+    let mut out = vec![T::default(); data.len()];
+    for bi in 0..b {
+        for ci in 0..c {
+            for j in 0..p {
+                let (plain, region) = ((bi * c + ci) * p + j, sample_index(bi, ci, j, c, p, regions));
+                if to_regions {
+                    out[region] = data[plain];
+                } else {
+                    out[plain] = data[region];
+                }
+            }
+        }
+    }
+    out
 }
 
 /// One bilinear tap: the flat index into a channel plane (or `None` outside the map) and its weight.
@@ -324,31 +370,44 @@ fn tap_value(plane: &[f32], t: &Tap) -> f64 {
 
 /// The sampling, one task per (sample, channel) plane, from taps computed once per point: the same
 /// arithmetic as burn-flex's (single-threaded) `grid_sample_2d`, so the same bits.
-fn grid_sample_forward(features: FlexTensor, grid: FlexTensor) -> FlexTensor {
+fn grid_sample_forward(features: FlexTensor, grid: FlexTensor, regions: usize) -> FlexTensor {
     let (fshape, gshape) = (dims(&features), dims(&grid));
     let empty = fshape.iter().chain(&gshape).any(|&d| d == 0);
-    if empty || features.dtype() != DType::F32 || grid.dtype() != DType::F32 || fshape.len() != 4 || gshape.len() != 4 || gshape[3] != 2 || fshape[0] != gshape[0] {
-        return Flex::float_grid_sample_2d(features, grid, sample_options());
+    let regions = regions.max(1);
+    if empty || features.dtype() != DType::F32 || grid.dtype() != DType::F32 || fshape.len() != 4 || gshape.len() != 4 || gshape[3] != 2 || fshape[0] != gshape[0] || gshape[1] % regions != 0 {
+        let plain = Flex::float_grid_sample_2d(features, grid, sample_options());
+        if regions == 1 || empty {
+            return plain;
+        }
+        // A direct call of the extension only (`roi_sample` keeps such inputs on burn's path).
+        let (d, dtype) = (dims(&plain), plain.dtype());
+        let values = plain.into_data().convert::<f64>().try_to_vec::<f64>().unwrap_or_default();
+        let data = reorder_regions(&values, d[0], d[1], d[2] * d[3], regions, true);
+        return FlexTensor::from_data(TensorData::new(data, [d[0] * regions, d[1], d[2] / regions, d[3]]).convert_dtype(dtype));
     }
     let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
     let p = gshape[1] * gshape[2];
+    let q = p / regions;
     let (features, grid) = (f32_data(&features), f32_data(&grid));
     let (fs, gs) = (features.storage::<f32>(), grid.storage::<f32>());
     let all_taps = point_taps(gs, b * p, h, w);
     let mut out = vec![0.0f32; b * c * p];
-    out.par_chunks_mut(p).enumerate().for_each(|(bc, o)| {
-        let plane = &fs[bc * h * w..(bc + 1) * h * w];
-        for (v, (t, _, _)) in o.iter_mut().zip(&all_taps[(bc / c) * p..(bc / c + 1) * p]) {
+    // One task per (sample, region, channel) run of q outputs.
+    out.par_chunks_mut(q).enumerate().for_each(|(i, o)| {
+        let (bi, r, ci) = (i / (regions * c), (i / c) % regions, i % c);
+        let plane = &fs[(bi * c + ci) * h * w..(bi * c + ci + 1) * h * w];
+        for (v, (t, _, _)) in o.iter_mut().zip(&all_taps[bi * p + r * q..bi * p + (r + 1) * q]) {
             let read = |k: usize| tap_value(plane, &t[k]);
             *v = (read(0) * t[0].1 + read(1) * t[1].1 + read(2) * t[2].1 + read(3) * t[3].1) as f32;
         }
     });
-    FlexTensor::from_data(TensorData::new(out, [b, c, gshape[1], gshape[2]]))
+    FlexTensor::from_data(TensorData::new(out, [b * regions, c, gshape[1] / regions, gshape[2]]))
 }
 
 /// The gradients of the features and of the grid (each where asked for).
-fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTensor, want_features: bool, want_grid: bool) -> (Option<FlexTensor>, Option<FlexTensor>) {
+fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTensor, regions: usize, want_features: bool, want_grid: bool) -> (Option<FlexTensor>, Option<FlexTensor>) {
     let (fshape, gshape) = (dims(features), dims(grid));
+    let regions = regions.max(1);
     if fshape.iter().chain(&gshape).any(|&d| d == 0) {
         let zeros = |shape: &Vec<usize>| FlexTensor::from_data(TensorData::new(vec![0.0f32; shape.iter().product()], shape.clone()));
         return (want_features.then(|| zeros(&fshape)), want_grid.then(|| zeros(&gshape)));
@@ -356,7 +415,14 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
     if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || grad.dtype() != DType::F32 {
         // Not reached through [`grid_sample`], which keeps other dtypes on burn's path; for a direct call of
         // the extension: burn's generic backward, through its own autodiff.
-        return fallback_grid_sample_backward(features, grid, grad, want_features, want_grid);
+        let grad = if regions == 1 {
+            grad.clone()
+        } else {
+            let data = grad.clone().into_data().convert::<f64>().try_to_vec::<f64>().unwrap_or_default();
+            let plain = reorder_regions(&data, fshape[0], fshape[1], gshape[1] * gshape[2], regions, false);
+            FlexTensor::from_data(TensorData::new(plain, [fshape[0], fshape[1], gshape[1], gshape[2]]).convert_dtype(grad.dtype()))
+        };
+        return fallback_grid_sample_backward(features, grid, &grad, want_features, want_grid);
     }
     let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
     let p = gshape[1] * gshape[2];
@@ -367,11 +433,12 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
         let mut d = vec![0.0f32; b * c * h * w];
         d.par_chunks_mut(h * w).enumerate().for_each(|(bc, plane)| {
             let bi = bc / c;
-            let g = &ds[bc * p..(bc + 1) * p];
+            let ci = bc % c;
             for (j, (t, _, _)) in all_taps[bi * p..(bi + 1) * p].iter().enumerate() {
+                let g = ds[sample_index(bi, ci, j, c, p, regions)];
                 for &(idx, wt) in t {
                     if let Some(idx) = idx {
-                        plane[idx] += (wt * g[j] as f64) as f32;
+                        plane[idx] += (wt * g as f64) as f32;
                     }
                 }
             }
@@ -388,7 +455,7 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
                 let plane = &fs[(bi * c + ci) * h * w..(bi * c + ci + 1) * h * w];
                 let val = |k: usize| tap_value(plane, &t[k]);
                 let (v00, v01, v10, v11) = (val(0), val(1), val(2), val(3));
-                let g = ds[(bi * c + ci) * p + j] as f64;
+                let g = ds[sample_index(bi, ci, j, c, p, regions)] as f64;
                 du += g * ((v10 - v00) * (1.0 - fy) + (v11 - v01) * fy);
                 dv += g * ((v01 - v00) * (1.0 - fx) + (v11 - v10) * fx);
             }
@@ -1095,6 +1162,34 @@ mod tests {
             assert!(max_diff(&dx, &dx_ref) < 1e-3, "case {i}: input gradient off by {}", max_diff(&dx, &dx_ref));
             assert!(max_diff(&dw, &dw_ref) < 1e-3, "case {i}: weight gradient off by {}", max_diff(&dw, &dw_ref));
         }
+    }
+
+    /// The region-major sampling equals `grid_sample` followed by the transpose, bit for bit, forward and in
+    /// both gradients, with points outside the map.
+    #[test]
+    fn roi_sample_equals_sample_then_transpose() {
+        let device = Device::flex().autodiff();
+        let (regions, rows, cols) = (3, 4, 5);
+        let features = Tensor::<4>::random([2, 3, 6, 9], Distribution::Uniform(-1.0, 1.0), &device).require_grad();
+        let grid = Tensor::<4>::random([2, regions * rows, cols, 2], Distribution::Uniform(-1.3, 1.3), &device).require_grad();
+        let ours = roi_sample(features.clone(), grid.clone(), regions);
+        let theirs = grid_sample(features.clone(), grid.clone()).reshape([2, 3, regions, rows, cols]).swap_dims(1, 2).reshape([2 * regions, 3, rows, cols]);
+        assert_eq!(ours.dims(), [2 * regions, 3, rows, cols]);
+        assert_eq!(ours.clone().inner().into_data(), theirs.clone().inner().into_data());
+        let weights = Tensor::<4>::random(ours.dims(), Distribution::Uniform(-1.0, 1.0), &device);
+        let g_ours = (ours * weights.clone()).sum().backward();
+        let g_theirs = (theirs * weights).sum().backward();
+        assert_eq!(features.grad(&g_ours).expect("features").into_data(), features.grad(&g_theirs).expect("features").into_data());
+        assert_eq!(grid.grad(&g_ours).expect("grid").into_data(), grid.grad(&g_theirs).expect("grid").into_data());
+        // A direct call of the extension on a layout its kernel does not take (f64) goes through burn and is
+        // reordered the same way.
+        let inference = Device::flex();
+        let (f, g) = (features.clone().inner().to_device(&inference), grid.clone().inner().to_device(&inference));
+        let plain: Vec<f32> = roi_sample(f.clone(), g.clone(), regions).into_data().try_to_vec().unwrap();
+        let (f64s, g64s) = (f.cast(DType::F64), g.cast(DType::F64));
+        let out = <burn::backend::Dispatch as ConvKernels>::grid_sample_bilinear(f64s.into_dispatch(), g64s.into_dispatch(), regions);
+        let reordered: Vec<f32> = Tensor::<4>::from_dispatch(out).cast(DType::F32).into_data().try_to_vec().unwrap();
+        assert!(plain.iter().zip(&reordered).all(|(a, b)| (a - b).abs() < 1e-5), "the f64 fallback's layout");
     }
 
     /// Empty inputs (no sample points, no samples) give empty outputs and zero gradients, as burn's do.

@@ -114,18 +114,16 @@ impl Rroi {
     ///   with fewer boxes and drop the padded outputs.
     /// - returns `[b * n, c, out_h, out_w]`, box `i` of scene `s` at index `s * n + i`.
     pub fn forward(&self, features: Tensor<4>, boxes: Tensor<3>) -> Tensor<4> {
-        let [b, c, h, w] = features.dims();
+        let [b, _, h, w] = features.dims();
         let [_, n, _] = boxes.dims();
         let (x, y) = self.sample_points(boxes); // [b, n, out_h, out_w] each
         let u = (x - self.x_min_m) * (2.0 / (w as f32 * self.cell_m)) - 1.0; // [b, n, out_h, out_w]
         let v = (y - self.y_min_m) * (2.0 / (h as f32 * self.cell_m)) - 1.0; // [b, n, out_h, out_w]
         let grid = Tensor::stack::<5>(vec![u, v], 4); // [b, n, out_h, out_w, 2]
         let grid = grid.reshape([b, n * self.out_h, self.out_w, 2]); // [b, n * out_h, out_w, 2]
-        // `grid_sample_2d`, bilinear, zero padding, align_corners false (with a faster backward on flex).
-        let sampled = crate::kernels::grid_sample(features, grid); // [b, c, n * out_h, out_w]
-        let sampled = sampled.reshape([b, c, n, self.out_h, self.out_w]); // [b, c, n, out_h, out_w]
-        let sampled = sampled.swap_dims(1, 2); // [b, n, c, out_h, out_w]
-        sampled.reshape([b * n, c, self.out_h, self.out_w]) // [b * n, c, out_h, out_w]
+        // `grid_sample_2d`, bilinear, zero padding, align_corners false, region after region (on flex one kernel
+        // that writes this layout directly, with its own backward).
+        crate::kernels::roi_sample(features, grid, n) // [b * n, c, out_h, out_w]
     }
 
     /// The actor-frame offsets of the output pixel centres: `lon` `[1, 1, out_h, 1]` (ahead), `lat`
