@@ -204,8 +204,7 @@ pub fn conv2d(conv: &Conv2d, x: Tensor<4>) -> Tensor<4> {
 
 /// `interpolate(x, bilinear, align_corners = false, size)`, with this module's kernels on `flex` for f32 maps.
 pub fn resize_bilinear(x: Tensor<4>, size: [usize; 2]) -> Tensor<4> {
-    let [_, _, h, w] = x.dims();
-    if !is_flex(&x.device()) || burn_grads() || x.dtype() != DType::F32 || h == 0 || w == 0 || x.dims().contains(&0) {
+    if !is_flex(&x.device()) || burn_grads() || x.dtype() != DType::F32 || x.dims().contains(&0) {
         let options = InterpolateOptions::new(InterpolateMode::Bilinear).with_align_corners(false).with_output_size(size);
         return burn::tensor::module::interpolate(x, options);
     }
@@ -315,22 +314,16 @@ fn sample_index(bi: usize, ci: usize, j: usize, c: usize, p: usize, regions: usi
     ((bi * regions + j / q) * c + ci) * q + j % q
 }
 
-/// `[b, c, p]` data in region-major order (`to_regions`), or back.
-fn reorder_regions<T: Copy + Default>(data: &[T], b: usize, c: usize, p: usize, regions: usize, to_regions: bool) -> Vec<T> {
-    let mut out = vec![T::default(); data.len()];
-    for bi in 0..b {
-        for ci in 0..c {
-            for j in 0..p {
-                let (plain, region) = ((bi * c + ci) * p + j, sample_index(bi, ci, j, c, p, regions));
-                if to_regions {
-                    out[region] = data[plain];
-                } else {
-                    out[plain] = data[region];
-                }
-            }
-        }
-    }
-    out
+/// A plain `[b, c, regions h_r, w]` sampling in the region-major layout `[b regions, c, h_r, w]`
+/// (`to_regions`), or back: burn-flex's reshape and transpose, for the extension's fallbacks (any dtype).
+fn reorder_regions(t: FlexTensor, regions: usize, to_regions: bool) -> FlexTensor {
+    use burn::tensor::Shape;
+    let d = dims(&t);
+    let (b, c, rows, w) = if to_regions { (d[0], d[1], d[2] / regions, d[3]) } else { (d[0] / regions, d[1], d[2], d[3]) };
+    let split = if to_regions { [b, c, regions, rows, w] } else { [b, regions, c, rows, w] };
+    let swapped = Flex::float_swap_dims(Flex::float_reshape(t, Shape::from(split.to_vec())), 1, 2);
+    let out = if to_regions { vec![b * regions, c, rows, w] } else { vec![b, c, regions * rows, w] };
+    Flex::float_reshape(swapped, Shape::from(out)).to_contiguous()
 }
 
 /// One bilinear tap: the flat index into a channel plane (or `None` outside the map) and its weight.
@@ -380,10 +373,7 @@ fn grid_sample_forward(features: FlexTensor, grid: FlexTensor, regions: usize) -
             return plain;
         }
         // A direct call of the extension only (`roi_sample` keeps such inputs on burn's path).
-        let (d, dtype) = (dims(&plain), plain.dtype());
-        let values = plain.into_data().convert::<f64>().try_to_vec::<f64>().unwrap_or_default();
-        let data = reorder_regions(&values, d[0], d[1], d[2] * d[3], regions, true);
-        return FlexTensor::from_data(TensorData::new(data, [d[0] * regions, d[1], d[2] / regions, d[3]]).convert_dtype(dtype));
+        return reorder_regions(plain, regions, true);
     }
     let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
     let p = gshape[1] * gshape[2];
@@ -415,13 +405,7 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
     if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || grad.dtype() != DType::F32 {
         // Not reached through [`grid_sample`], which keeps other dtypes on burn's path; for a direct call of
         // the extension: burn's generic backward, through its own autodiff.
-        let grad = if regions == 1 {
-            grad.clone()
-        } else {
-            let data = grad.clone().into_data().convert::<f64>().try_to_vec::<f64>().unwrap_or_default();
-            let plain = reorder_regions(&data, fshape[0], fshape[1], gshape[1] * gshape[2], regions, false);
-            FlexTensor::from_data(TensorData::new(plain, [fshape[0], fshape[1], gshape[1], gshape[2]]).convert_dtype(grad.dtype()))
-        };
+        let grad = if regions == 1 { grad.clone() } else { reorder_regions(grad.clone(), regions, false) };
         return fallback_grid_sample_backward(features, grid, &grad, want_features, want_grid);
     }
     let (b, c, h, w) = (fshape[0], fshape[1], fshape[2], fshape[3]);
@@ -634,10 +618,15 @@ fn padded_rows(g: &Geometry, c: Chunk) -> (usize, usize) {
 /// `ox + (kx d_x) / s_x` of phase `(kx d_x) mod s_x`: each output row of a tap is one contiguous run of a
 /// phase, at any stride ([`tap_row`]).
 fn pack(g: &Geometry, plane: &[f32], padded: &mut Vec<f32>, (py0, py1): (usize, usize)) {
+    padded.clear();
+    padded.resize((py1 - py0) * g.stride[1] * phase_len(g), 0.0);
+    pack_rows(g, plane, padded, (py0, py1));
+}
+
+/// [`pack`] into `padded`, already zero and of its length.
+fn pack_rows(g: &Geometry, plane: &[f32], padded: &mut [f32], (py0, py1): (usize, usize)) {
     let seg = phase_len(g);
     let sx = g.stride[1];
-    padded.clear();
-    padded.resize((py1 - py0) * sx * seg, 0.0);
     for y in py0.max(g.pad[0])..py1.min(g.h + g.pad[0]) {
         let line = &plane[(y - g.pad[0]) * g.w..][..g.w];
         let dst = &mut padded[(y - py0) * sx * seg..][..sx * seg];
@@ -775,7 +764,7 @@ fn gemm_strided(m: usize, n: usize, k: usize, dst: &mut [f32], [dst_rs, dst_cs]:
 }
 
 /// Stride-1 convolutions as shifted GEMMs, without im2col. Each sample's input is copied once into zero-padded
-/// planes `[c_in, ph pw]` (`ph = h + 2 pad_y`, `pw = w + 2 pad_x`). The output is computed on "wide" rows of `pw`
+/// planes `[c_in, ph pw]` (`ph = h + 2 pad_y`, `pw = w + 2 pad_x`: [`pack`]'s planes at stride 1). The output is computed on "wide" rows of `pw`
 /// columns (the last `(k_w - 1) d_x` of each row are junk): wide output column `j = oy pw + ox` of tap
 /// `(ky, kx)` reads padded element `j + ky d_y pw + kx d_x` of every channel, so the tap's input is the padded
 /// planes themselves at an offset, a matrix of row stride `ph pw` and column stride 1. The convolution is then
@@ -788,19 +777,20 @@ fn gemm_strided(m: usize, n: usize, k: usize, dst: &mut [f32], [dst_rs, dst_cs]:
 /// So the forward pass and the weight gradient take it from [`SHIFTED_DEPTH`] input channels, the input
 /// gradient (whose depth per tap is `c_out`) from as many output channels; the rest stay on im2col.
 struct Shifted {
-    ph: usize,
+    /// [`padded_rows`] of the whole output.
+    rows: (usize, usize),
     pw: usize,
     n_wide: usize,
 }
 
 impl Shifted {
     fn new(g: &Geometry) -> Self {
-        let (ph, pw) = (g.h + 2 * g.pad[0], g.w + 2 * g.pad[1]);
-        Self { ph, pw, n_wide: (g.oh.max(1) - 1) * pw + g.ow }
+        let pw = phase_len(g);
+        Self { rows: padded_rows(g, Chunk { b0: 0, b1: 1, oy0: 0, oy1: g.oh }), pw, n_wide: (g.oh.max(1) - 1) * pw + g.ow }
     }
 
     fn plane(&self) -> usize {
-        self.ph * self.pw
+        self.rows.1 * self.pw
     }
 
     /// The offset of tap `t` (`ky k_w + kx`) in a padded plane.
@@ -812,10 +802,7 @@ impl Shifted {
     fn pad(&self, g: &Geometry, x: &[f32], b: usize) -> Vec<f32> {
         let mut padded = vec![0.0f32; g.c_in * self.plane()];
         padded.par_chunks_mut(self.plane()).enumerate().for_each(|(ci, dst)| {
-            let src = &x[(b * g.c_in + ci) * g.h * g.w..][..g.h * g.w];
-            for (y, line) in src.chunks_exact(g.w).enumerate() {
-                dst[(y + g.pad[0]) * self.pw + g.pad[1]..][..g.w].copy_from_slice(line);
-            }
+            pack_rows(g, &x[(b * g.c_in + ci) * g.h * g.w..][..g.h * g.w], dst, self.rows);
         });
         padded
     }
@@ -889,9 +876,7 @@ fn input_grad_shifted(g: &Geometry, ws: &[f32], dys: &[f32]) -> Vec<f32> {
             gemm_into(g.c_in, sh.n_wide, g.c_out, &mut padded[off..], sh.plane(), true, &ws[t..], taps, k, &wide, sh.n_wide, 1);
         }
         dx[b * g.c_in * plane..(b + 1) * g.c_in * plane].par_chunks_mut(plane).zip(padded.par_chunks(sh.plane())).for_each(|(dst, src)| {
-            for (y, line) in dst.chunks_exact_mut(g.w).enumerate() {
-                line.copy_from_slice(&src[(y + g.pad[0]) * sh.pw + g.pad[1]..][..g.w]);
-            }
+            unpack(g, src, dst, sh.rows);
         });
     }
     dx
