@@ -1,6 +1,7 @@
 //! Loops one part of the model, for a profiler and for A/B timing of kernel changes: `header` (backbone +
-//! header), `second` (the second stage on 20 fixed boxes), `forward` (both) or `train` (one Adam step, batch
-//! 1), on a random cpu-grid input like `harness bench model`'s, and prints the median and the minimum.
+//! header), `second` (the second stage on 20 fixed boxes), `forward` (both), `train` (one Adam step, batch
+//! 1) or `adam` / `burn-adam` (the optimizer's update alone, fused or burn's own), on a random cpu-grid input
+//! like `harness bench model`'s, and prints the median and the minimum.
 //!
 //! ```text
 //! cargo build -p spagnn --example profile_parts && cp target/debug/examples/profile_parts /tmp/pp_a
@@ -9,6 +10,8 @@
 //! ```
 //! Add `paper` after the count for the paper preset.
 
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use spagnn::adam::FusedAdam;
 use spagnn::model::TrainSample;
 use spagnn::train::Trainer;
 use spagnn::{ActorTarget, BevBox, Device, SampleInput, Spagnn, SpagnnConfig};
@@ -17,8 +20,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let part = args.get(1).map(String::as_str).unwrap_or("forward");
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
-    if !["header", "second", "forward", "train"].contains(&part) || iters == 0 {
-        eprintln!("usage: profile_parts header|second|forward|train [ITERATIONS >= 1] [paper]");
+    if !["header", "second", "forward", "train", "adam", "burn-adam"].contains(&part) || iters == 0 {
+        eprintln!("usage: profile_parts header|second|forward|train|adam|burn-adam [ITERATIONS >= 1] [paper]");
         std::process::exit(2);
     }
     let input = spagnn::InputConfig { lidar_channels: 50, map_channels: 17, nx: 175, ny: 100, x_min_m: -35.0, y_min_m: -20.0, voxel_m: 0.4 };
@@ -38,9 +41,25 @@ fn main() {
         input: SampleInput { lidar, map },
         actors: boxes.iter().map(|b| ActorTarget { bbox: *b, future: vec![Some([b.x, b.y, b.heading]); cfg.future_steps] }).collect(),
     };
-    let device = if part == "train" { Device::flex().autodiff() } else { Device::flex() };
+    let tracked = ["train", "adam", "burn-adam"].contains(&part);
+    let device = if tracked { Device::flex().autodiff() } else { Device::flex() };
     device.seed(0);
-    if part == "train" {
+    if part.ends_with("adam") {
+        let mut optim = if part == "adam" { ModuleOptimizer::from(FusedAdam::default()) } else { AdamConfig::new().init() };
+        let mut model = Spagnn::new(&cfg, &device);
+        let mut times = Vec::new();
+        for _ in 0..iters {
+            let grads = model.loss(&cfg, &[&s], &[true], &device).total.backward();
+            let grads = GradientsParams::from_grads(grads, &model);
+            let t0 = std::time::Instant::now();
+            model = if std::env::var("PP_CLONE").is_ok() { optim.step(cfg.learning_rate(), model.clone(), grads) } else { optim.step(cfg.learning_rate(), model, grads) };
+            times.push(t0.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        println!("{part}: median {:.2} ms, min {:.2} over {iters}", times[times.len() / 2], times[0]);
+        return;
+    }
+    if tracked {
         let mut trainer = Trainer::new(cfg.clone(), &device);
         let mut times = Vec::new();
         for _ in 0..iters {

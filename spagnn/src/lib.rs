@@ -11,10 +11,12 @@
 //! - [`loss`]: the trajectory negative log-likelihood (bivariate Gaussian + Von Mises) with a stable log I0.
 //! - [`model`]: the whole model, its multi-task loss with scheduled sampling, inference.
 //! - [`train`], [`checkpoint`]: one Adam iteration at a time; checkpoint folders.
+//! - [`adam`]: burn's Adam, its update fused into one pass on `flex` (burn's state and record layout).
 //! - [`kernels`]: the convolutions (forward and gradients) and the RRoI sampling on `flex` as large GEMMs and
 //!   fused loops (a burn backend extension); [`pair_kernels`]: the GNN's per-pair T_uv features, fused.
 //! - [`compute`]: the burn backend the model runs on (`flex`; `libtorch`, `cuda`, `wgpu` behind features).
 
+pub mod adam;
 pub mod backbone;
 pub mod checkpoint;
 pub mod compute;

@@ -7,7 +7,7 @@
 //! checkpoint makes the same choices as one that never stopped.
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::grad_clipping::GradientClippingConfig;
 use burn::tensor::Device;
 use rand::{Rng, SeedableRng};
@@ -44,8 +44,9 @@ pub fn iteration_rng(seed: u64, iteration: u64) -> ChaCha8Rng {
 pub struct Trainer {
     /// The configuration.
     pub config: SpagnnConfig,
-    /// The model, on an autodiff device.
-    pub model: Spagnn,
+    /// The model, on an autodiff device ([`Trainer::model`]); taken out only while a step updates it, so
+    /// that the update owns its parameters and can write them in place.
+    model: Option<Spagnn>,
     optim: ModuleOptimizer,
     device: Device,
     /// Iterations done.
@@ -56,13 +57,13 @@ pub struct Trainer {
     pub fresh_optimizer: bool,
 }
 
+/// burn's Adam with its defaults (fused on `flex`, [`crate::adam`]), clipping gradients when configured.
 fn adam(cfg: &SpagnnConfig) -> ModuleOptimizer {
-    let adam = AdamConfig::new();
-    let adam = match cfg.train.grad_clip {
-        Some(n) => adam.with_grad_clipping(Some(GradientClippingConfig::Norm(n))),
-        None => adam,
-    };
-    adam.init()
+    let optim = ModuleOptimizer::from(crate::adam::FusedAdam::default());
+    match cfg.train.grad_clip {
+        Some(n) => optim.with_grad_clipping(GradientClippingConfig::Norm(n).init()),
+        None => optim,
+    }
 }
 
 impl Trainer {
@@ -73,7 +74,7 @@ impl Trainer {
         let model = Spagnn::new(&cfg, &device);
         let model = if cfg.train.freeze_backbone { model.freeze_backbone() } else { model };
         let optim = adam(&cfg);
-        Self { config: cfg, model, optim, device, iteration: 0, state: TrainState::default(), fresh_optimizer: true }
+        Self { config: cfg, model: Some(model), optim, device, iteration: 0, state: TrainState::default(), fresh_optimizer: true }
     }
 
     /// A fresh trainer whose backbone and header are the checkpoint's in `dir` (trained for another variant
@@ -95,8 +96,8 @@ impl Trainer {
         t.config.sensor_rays = loaded.config.sensor_rays;
         t.config.sensor_ray_gain = loaded.config.sensor_ray_gain;
         t.config.free_space = loaded.config.free_space;
-        let model = t.model.with_backbone_of(&loaded.model);
-        t.model = if t.config.train.freeze_backbone { model.freeze_backbone() } else { model };
+        let model = t.model.take().expect("a new trainer has its model").with_backbone_of(&loaded.model);
+        t.model = Some(if t.config.train.freeze_backbone { model.freeze_backbone() } else { model });
         Ok(t)
     }
 
@@ -115,7 +116,12 @@ impl Trainer {
             None => optim,
         };
         let model = if loaded.config.train.freeze_backbone { loaded.model.freeze_backbone() } else { loaded.model };
-        Ok(Self { config: loaded.config, model, optim, device, iteration: loaded.state.iteration, state: loaded.state, fresh_optimizer })
+        Ok(Self { config: loaded.config, model: Some(model), optim, device, iteration: loaded.state.iteration, state: loaded.state, fresh_optimizer })
+    }
+
+    /// The model, on the autodiff device.
+    pub fn model(&self) -> &Spagnn {
+        self.model.as_ref().expect("the model is only taken out during a step")
     }
 
     /// The autodiff device.
@@ -129,7 +135,7 @@ impl Trainer {
         let p = self.config.gt_box_probability(self.iteration);
         let mut rng = iteration_rng(self.config.train.seed, self.iteration);
         let use_gt: Vec<bool> = samples.iter().map(|_| rng.random_bool(p)).collect();
-        let terms = self.model.loss(&self.config, samples, &use_gt, &self.device);
+        let terms = self.model().loss(&self.config, samples, &use_gt, &self.device);
         let scalar = |t: &burn::tensor::Tensor<1>| t.clone().into_data().convert::<f32>().try_to_vec::<f32>().ok().and_then(|v| v.first().copied()).unwrap_or(f32::NAN);
         let (cls, reg, nll) = (scalar(&terms.cls), scalar(&terms.reg), scalar(&terms.nll));
         for (term, value) in [("cls", cls), ("reg", reg), ("nll", nll)] {
@@ -142,9 +148,10 @@ impl Trainer {
         // iteration is counted, no update made.
         if terms.total.is_tracked() {
             let grads = terms.total.backward();
-            let grads = GradientsParams::from_grads(grads, &self.model);
+            let grads = GradientsParams::from_grads(grads, self.model());
             let lr = self.config.learning_rate();
-            self.model = self.optim.step(lr, self.model.clone(), grads);
+            let model = self.model.take().expect("the model is only taken out during a step");
+            self.model = Some(self.optim.step(lr, model, grads));
         }
         self.iteration += 1;
         let point = LossPoint { iteration: self.iteration, cls, reg, nll, total };
@@ -154,7 +161,7 @@ impl Trainer {
 
     /// The model without autodiff, for validation and inference.
     pub fn inference_model(&self) -> Spagnn {
-        self.model.valid()
+        self.model().valid()
     }
 
     /// Saves a training checkpoint (with the optimizer state) into `dir`.
@@ -162,7 +169,7 @@ impl Trainer {
         let bytes = self.optim.into_bytes().map_err(|e| CheckpointError::File { path: dir.join(checkpoint::OPTIMIZER_FILE), message: e.to_string() })?;
         self.state.iteration = self.iteration;
         let bytes: &[u8] = &bytes;
-        self.state = checkpoint::save(dir, &self.config, &self.model.valid(), Some(bytes), &self.state)?;
+        self.state = checkpoint::save(dir, &self.config, &self.model().valid(), Some(bytes), &self.state)?;
         Ok(())
     }
 }
@@ -304,10 +311,10 @@ mod tests {
         let mut a = Trainer::new(SpagnnConfig::tiny(input()), &device);
         let mut cfg_b = SpagnnConfig::tiny(input());
         cfg_b.train.seed = 7;
-        let b = Trainer::new(cfg_b, &device).model.valid();
+        let b = Trainer::new(cfg_b, &device).model().valid();
         let good = sample(5.0);
         a.step(&[&good]).unwrap();
-        let a = a.model.valid();
+        let a = a.model().valid();
         let (fa, fb) = (firsts(&a), firsts(&b));
         assert!(fa.len() > 20 && fa != fb);
         let mean = checkpoint::average_models(&[a.clone(), b.clone()]).unwrap();
@@ -315,7 +322,7 @@ mod tests {
             assert!((m - (x + y) / 2.0).abs() <= 1e-6 * (1.0 + x.abs() + y.abs()), "{m} {x} {y}");
         }
         assert_eq!(firsts(&checkpoint::average_models(&[a.clone()]).unwrap()), fa, "the mean of one is itself");
-        let other = Trainer::new(SpagnnConfig::cpu(input()), &device).model.valid();
+        let other = Trainer::new(SpagnnConfig::cpu(input()), &device).model().valid();
         assert!(checkpoint::average_models(&[a, other]).is_err(), "other shapes are refused");
         assert!(checkpoint::average_models(&[]).is_err());
     }
