@@ -191,12 +191,17 @@ impl Optimizer for FusedAdam {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use burn::module::Param;
     use burn::nn::{Linear, LinearConfig};
     use burn::optim::{GradientsParams, ModuleOptimizer};
 
+    /// A fixed model (no generator: tests running beside this one share the device's seed).
     fn model(device: &Device) -> Linear {
-        device.seed(7);
-        LinearConfig::new(300, 250).init(device)
+        let mut m = LinearConfig::new(300, 250).init(device);
+        let wave = |n: usize, a: f32| -> Vec<f32> { (0..n).map(|i| a * (i as f32 * 0.377 + 0.2).sin()).collect() };
+        m.weight = Param::from_tensor(Tensor::from_data(TensorData::new(wave(300 * 250, 0.05), [300, 250]), device));
+        m.bias = Some(Param::from_tensor(Tensor::from_data(TensorData::new(wave(250, 0.1), [250]), device)));
+        m
     }
 
     /// Steps `start..start + steps` of a fixed sequence of inputs.

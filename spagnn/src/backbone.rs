@@ -58,12 +58,12 @@ impl ConvGn {
 
     /// `[b, cin, h, w]` -> `[b, cout, h / stride, w / stride]` (rounded up).
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        relu(self.norm.forward(crate::kernels::conv2d(&self.conv, x)))
+        crate::norm_kernels::group_norm(&self.norm, crate::kernels::conv2d(&self.conv, x), true)
     }
 
     /// Without the ReLU.
     fn forward_linear(&self, x: Tensor<4>) -> Tensor<4> {
-        self.norm.forward(crate::kernels::conv2d(&self.conv, x))
+        crate::norm_kernels::group_norm(&self.norm, crate::kernels::conv2d(&self.conv, x), false)
     }
 }
 

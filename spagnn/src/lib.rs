@@ -13,7 +13,8 @@
 //! - [`train`], [`checkpoint`]: one Adam iteration at a time; checkpoint folders.
 //! - [`adam`]: burn's Adam, its update fused into one pass on `flex` (burn's state and record layout).
 //! - [`kernels`]: the convolutions (forward and gradients) and the RRoI sampling on `flex` as large GEMMs and
-//!   fused loops (a burn backend extension); [`pair_kernels`]: the GNN's per-pair T_uv features, fused.
+//!   fused loops (a burn backend extension); [`pair_kernels`]: the GNN's per-pair T_uv features, fused;
+//!   [`norm_kernels`]: GroupNorm with its ReLU, fused.
 //! - [`compute`]: the burn backend the model runs on (`flex`; `libtorch`, `cuda`, `wgpu` behind features).
 
 pub mod adam;
@@ -27,6 +28,7 @@ pub mod free_space;
 pub mod kernels;
 pub mod loss;
 pub mod model;
+pub mod norm_kernels;
 pub mod pair_kernels;
 pub mod relational;
 pub mod rroi;
