@@ -17,6 +17,9 @@ use spagnn::train::Trainer;
 use spagnn::{ActorTarget, BevBox, Device, SampleInput, Spagnn, SpagnnConfig};
 
 fn main() {
+    if std::env::var("PP_GLIBC_DEFAULTS").is_err() {
+        spagnn::compute::keep_freed_memory();
+    }
     let args: Vec<String> = std::env::args().collect();
     let part = args.get(1).map(String::as_str).unwrap_or("forward");
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
