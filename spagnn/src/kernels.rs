@@ -175,6 +175,25 @@ impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
     }
 }
 
+/// `n` zeros, written by every thread for a large buffer: a serial memset of a feature map or an im2col matrix
+/// leaves the other cores idle (the allocator keeps freed memory, so its zeros are written, not mapped).
+pub(crate) fn zeroed(n: usize) -> Vec<f32> {
+    let mut v = Vec::new();
+    grow_zeroed(&mut v, n);
+    v
+}
+
+/// `v.resize(n, 0.0)`, the new zeros written in parallel when there are many.
+pub(crate) fn grow_zeroed(v: &mut Vec<f32>, n: usize) {
+    const SERIAL: usize = 1 << 16;
+    if n <= v.len() || n - v.len() <= SERIAL {
+        v.resize(n, 0.0);
+    } else {
+        let more = n - v.len();
+        v.par_extend(rayon::iter::repeat_n(0.0f32, more));
+    }
+}
+
 /// Whether tensors on `device` compute on `flex` (with or without autodiff).
 pub fn is_flex(device: &burn::tensor::Device) -> bool {
     matches!(device.as_dispatch().clone().inner(), DispatchDevice::Flex(_))
@@ -233,7 +252,7 @@ fn resize_forward(x: &FlexTensor, size: [usize; 2]) -> FlexTensor {
     let (ys, xs) = (axis_taps(h, size[0]), axis_taps(w, size[1]));
     let x = f32_data(x);
     let src = x.storage::<f32>();
-    let mut out = vec![0.0f32; planes * size[0] * size[1]];
+    let mut out = zeroed(planes * size[0] * size[1]);
     if size[0] * size[1] > 0 {
         out.par_chunks_mut(size[0] * size[1]).enumerate().for_each(|(i, plane)| {
             let input = &src[i * h * w..(i + 1) * h * w];
@@ -257,7 +276,7 @@ fn resize_backward(grad: &FlexTensor, shape: [usize; 4]) -> FlexTensor {
     let (ys, xs) = (axis_taps(h, oh), axis_taps(w, ow));
     let grad = f32_data(grad);
     let src = grad.storage::<f32>();
-    let mut out = vec![0.0f32; b * c * h * w];
+    let mut out = zeroed(b * c * h * w);
     if oh * ow > 0 && h * w > 0 {
         out.par_chunks_mut(h * w).enumerate().for_each(|(i, plane)| {
             let gp = &src[i * oh * ow..(i + 1) * oh * ow];
@@ -381,7 +400,7 @@ fn grid_sample_forward(features: FlexTensor, grid: FlexTensor, regions: usize) -
     let (features, grid) = (f32_data(&features), f32_data(&grid));
     let (fs, gs) = (features.storage::<f32>(), grid.storage::<f32>());
     let all_taps = point_taps(gs, b * p, h, w);
-    let mut out = vec![0.0f32; b * c * p];
+    let mut out = zeroed(b * c * p);
     // One task per (sample, region, channel) run of q outputs.
     out.par_chunks_mut(q).enumerate().for_each(|(i, o)| {
         let (bi, r, ci) = (i / (regions * c), (i / c) % regions, i % c);
@@ -399,7 +418,7 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
     let (fshape, gshape) = (dims(features), dims(grid));
     let regions = regions.max(1);
     if fshape.iter().chain(&gshape).any(|&d| d == 0) {
-        let zeros = |shape: &Vec<usize>| FlexTensor::from_data(TensorData::new(vec![0.0f32; shape.iter().product()], shape.clone()));
+        let zeros = |shape: &Vec<usize>| FlexTensor::from_data(TensorData::new(zeroed(shape.iter().product()), shape.clone()));
         return (want_features.then(|| zeros(&fshape)), want_grid.then(|| zeros(&gshape)));
     }
     if features.dtype() != DType::F32 || grid.dtype() != DType::F32 || grad.dtype() != DType::F32 {
@@ -414,7 +433,7 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
     let (fs, gs, ds) = (features.storage::<f32>(), grid.storage::<f32>(), grad.storage::<f32>());
     let all_taps = point_taps(gs, b * p, h, w);
     let d_features = want_features.then(|| {
-        let mut d = vec![0.0f32; b * c * h * w];
+        let mut d = zeroed(b * c * h * w);
         d.par_chunks_mut(h * w).enumerate().for_each(|(bc, plane)| {
             let bi = bc / c;
             let ci = bc % c;
@@ -430,7 +449,7 @@ fn grid_sample_backward(features: &FlexTensor, grid: &FlexTensor, grad: &FlexTen
         FlexTensor::from_data(TensorData::new(d, fshape.clone()))
     });
     let d_grid = want_grid.then(|| {
-        let mut d = vec![0.0f32; b * p * 2];
+        let mut d = zeroed(b * p * 2);
         d.par_chunks_mut(2).enumerate().for_each(|(i, out)| {
             let (bi, j) = (i / p, i % p);
             let (t, fx, fy) = &all_taps[i];
@@ -713,7 +732,7 @@ fn col2im_channel(g: &Geometry, rows: &[f32], n: usize, offset: usize, c: Chunk,
 /// A chunk of `[b, c, h_out w_out]` as `[c, n]` (sample after sample along the columns).
 fn to_columns(g: &Geometry, t: &[f32], channels: usize, c: Chunk) -> Vec<f32> {
     let (p, pc, n) = (g.p(), c.pc(g), c.n(g));
-    let mut out = vec![0.0f32; channels * n];
+    let mut out = zeroed(channels * n);
     out.par_chunks_mut(n).enumerate().for_each(|(ci, row)| {
         for b in c.b0..c.b1 {
             row[(b - c.b0) * pc..(b - c.b0 + 1) * pc].copy_from_slice(&t[(b * channels + ci) * p + c.oy0 * g.ow..][..pc]);
@@ -800,7 +819,7 @@ impl Shifted {
 
     /// Sample `b` of `x` into zero-padded planes, `[c_in, ph pw]`.
     fn pad(&self, g: &Geometry, x: &[f32], b: usize) -> Vec<f32> {
-        let mut padded = vec![0.0f32; g.c_in * self.plane()];
+        let mut padded = zeroed(g.c_in * self.plane());
         padded.par_chunks_mut(self.plane()).enumerate().for_each(|(ci, dst)| {
             pack_rows(g, &x[(b * g.c_in + ci) * g.h * g.w..][..g.h * g.w], dst, self.rows);
         });
@@ -809,7 +828,7 @@ impl Shifted {
 
     /// Sample `b` of `dy` (`[c_out, oh ow]`) on wide rows, `[c_out, n_wide]`, the junk columns zero.
     fn widen(&self, g: &Geometry, dy: &[f32], b: usize) -> Vec<f32> {
-        let mut wide = vec![0.0f32; g.c_out * self.n_wide];
+        let mut wide = zeroed(g.c_out * self.n_wide);
         wide.par_chunks_mut(self.n_wide).enumerate().for_each(|(co, dst)| {
             let src = &dy[(b * g.c_out + co) * g.p()..][..g.p()];
             for (oy, line) in src.chunks_exact(g.ow).enumerate() {
@@ -827,8 +846,8 @@ const SHIFTED_DEPTH: usize = 320;
 fn forward_shifted(g: &Geometry, xs: &[f32], ws: &[f32]) -> Vec<f32> {
     let sh = Shifted::new(g);
     let (k, p, taps) = (g.k(), g.p(), g.kh * g.kw);
-    let mut y = vec![0.0f32; g.batch * g.c_out * p];
-    let mut wide = vec![0.0f32; g.c_out * sh.n_wide];
+    let mut y = zeroed(g.batch * g.c_out * p);
+    let mut wide = zeroed(g.c_out * sh.n_wide);
     for b in 0..g.batch {
         let padded = sh.pad(g, xs, b);
         for t in 0..taps {
@@ -849,7 +868,7 @@ fn forward_shifted(g: &Geometry, xs: &[f32], ws: &[f32]) -> Vec<f32> {
 fn weight_grad_shifted(g: &Geometry, xs: &[f32], dys: &[f32]) -> Vec<f32> {
     let sh = Shifted::new(g);
     let (k, taps) = (g.k(), g.kh * g.kw);
-    let mut dw = vec![0.0f32; g.c_out * k];
+    let mut dw = zeroed(g.c_out * k);
     for b in 0..g.batch {
         let (padded, wide) = (sh.pad(g, xs, b), sh.widen(g, dys, b));
         for t in 0..taps {
@@ -865,8 +884,8 @@ fn weight_grad_shifted(g: &Geometry, xs: &[f32], dys: &[f32]) -> Vec<f32> {
 fn input_grad_shifted(g: &Geometry, ws: &[f32], dys: &[f32]) -> Vec<f32> {
     let sh = Shifted::new(g);
     let (k, taps, plane) = (g.k(), g.kh * g.kw, g.h * g.w);
-    let mut dx = vec![0.0f32; g.batch * g.c_in * plane];
-    let mut padded = vec![0.0f32; g.c_in * sh.plane()];
+    let mut dx = zeroed(g.batch * g.c_in * plane);
+    let mut padded = zeroed(g.c_in * sh.plane());
     for b in 0..g.batch {
         let wide = sh.widen(g, dys, b);
         padded.fill(0.0);
@@ -904,18 +923,18 @@ pub fn forward_gemm(x: &FlexTensor, w: &FlexTensor, options: &ConvOptions<2>) ->
         return FlexTensor::from_data(TensorData::new(forward_shifted(&g, xs, ws), [g.batch, g.c_out, oh, ow]));
     }
     let (k, p) = (g.k(), g.p());
-    let mut y = vec![0.0f32; g.batch * g.c_out * p];
+    let mut y = zeroed(g.batch * g.c_out * p);
     let (mut cols, mut yc) = (Vec::new(), Vec::new());
     for c in chunks(&g) {
         let (n, pc) = (c.n(&g), c.pc(&g));
-        cols.resize(k * n, 0.0);
+        grow_zeroed(&mut cols, k * n);
         im2col(&g, xs, c, &mut cols);
         if c.b1 - c.b0 == 1 {
             // One sample: the GEMM writes its rows oy0..oy1 of each output channel in place.
             gemm_into(g.c_out, n, k, &mut y[c.b0 * g.c_out * p + c.oy0 * g.ow..], p, false, ws, k, 1, &cols, n, 1);
             continue;
         }
-        yc.resize(g.c_out * n, 0.0);
+        grow_zeroed(&mut yc, g.c_out * n);
         gemm_into(g.c_out, n, k, &mut yc, n, false, ws, k, 1, &cols, n, 1);
         // [c_out, n] -> each sample's rows oy0..oy1 of its [c_out, P] block.
         let yc = &yc;
@@ -939,11 +958,11 @@ fn weight_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOp
         return FlexTensor::from_data(TensorData::new(weight_grad_shifted(&g, xs, dys), [g.c_out, g.c_in, g.kh, g.kw]));
     }
     let k = g.k();
-    let mut dw = vec![0.0f32; g.c_out * k];
+    let mut dw = zeroed(g.c_out * k);
     let mut cols = Vec::new();
     for (i, c) in chunks(&g).into_iter().enumerate() {
         let n = c.n(&g);
-        cols.resize(k * n, 0.0);
+        grow_zeroed(&mut cols, k * n);
         im2col(&g, xs, c, &mut cols);
         // dY's columns of the chunk, `[c_out, n]`: in place for one sample (row stride P), else gathered.
         let gathered = (c.b1 - c.b0 > 1).then(|| to_columns(&g, dys, g.c_out, c));
@@ -967,14 +986,14 @@ fn input_grad(x: &FlexTensor, w: &FlexTensor, dy: &FlexTensor, options: &ConvOpt
     }
     let (k, plane) = (g.k(), g.h * g.w);
     let rows = g.kh * g.kw;
-    let mut dx = vec![0.0f32; g.batch * g.c_in * plane];
+    let mut dx = zeroed(g.batch * g.c_in * plane);
     let mut dcols = Vec::new();
     for c in chunks(&g) {
         let (n, pc) = (c.n(&g), c.pc(&g));
         let gathered = (c.b1 - c.b0 > 1).then(|| to_columns(&g, dys, g.c_out, c));
         let (dyc, dyc_rs) = gathered.as_deref().map_or((&dys[c.b0 * g.c_out * g.p() + c.oy0 * g.ow..], g.p()), |d| (d, n));
         // dcols (K x n) = W^T (K x c_out) * dY (c_out x n); W^T's (k, co) is W[co * K + k].
-        dcols.resize(k * n, 0.0);
+        grow_zeroed(&mut dcols, k * n);
         gemm_into(k, n, g.c_out, &mut dcols, n, false, ws, 1, k, dyc, dyc_rs, 1);
         let dcols = &dcols[..];
         // col2im: each (sample, input channel) plane by one task, its taps and rows in a fixed order.

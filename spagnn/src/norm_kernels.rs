@@ -217,8 +217,15 @@ fn normalised(a: f32, s: Stat, gamma: f32, beta: f32, relu: bool) -> (f32, f32) 
 
 /// The output in a new tensor (`x` contiguous).
 fn forward(geo: &Geometry, x: &FlexTensor, gamma: &[f32], beta: &[f32], stats: &[Stat], relu: bool) -> FlexTensor {
-    let mut out = values(x).to_vec();
-    normalise(geo, &mut out, gamma, beta, stats, relu);
+    let xs = values(x);
+    let mut out = crate::kernels::zeroed(xs.len());
+    out.par_chunks_mut(geo.plane).zip(xs.par_chunks(geo.plane)).enumerate().for_each(|(p, (dst, src))| {
+        let c = p % geo.channels;
+        let s = stats[geo.group_of(p)];
+        for (d, &a) in dst.iter_mut().zip(src) {
+            *d = normalised(a, s, gamma[c], beta[c], relu).1;
+        }
+    });
     FlexTensor::from_data(TensorData::new(out, x.shape()))
 }
 
@@ -299,7 +306,7 @@ fn backward(geo: &Geometry, x_tensor: &FlexTensor, dy: &[f32], gamma: &[f32], be
                 ((a / n) as f32, (b / n) as f32)
             })
             .collect();
-        let mut dx = vec![0.0f32; x.len()];
+        let mut dx = crate::kernels::zeroed(x.len());
         dx.par_chunks_mut(geo.plane).zip(x.par_chunks(geo.plane)).zip(dy.par_chunks(geo.plane)).enumerate().for_each(|(p, ((dst, xv), gv))| {
             let c = p % geo.channels;
             let group = geo.group_of(p);

@@ -168,7 +168,7 @@ fn pair_forward(states: &FlexTensor, boxes: &FlexTensor) -> FlexTensor {
     let (states, boxes) = (states.to_contiguous(), boxes.to_contiguous());
     let (xs, bs) = (states.storage::<f32>(), boxes.storage::<f32>());
     let row = steps * STATE_FEATURES;
-    let mut out = vec![0.0f32; n * n * row];
+    let mut out = crate::kernels::zeroed(n * n * row);
     out.par_chunks_mut(row).enumerate().for_each(|(i, dst)| {
         let (v, u) = (i / n, i % n);
         let p = Pair::new(&bs[3 * u..3 * u + 3], &bs[3 * v..3 * v + 3]);
@@ -194,7 +194,7 @@ fn pair_backward(states: &FlexTensor, boxes: &FlexTensor, grad: &FlexTensor) -> 
     let (states, boxes, grad) = (states.to_contiguous(), boxes.to_contiguous(), grad.to_contiguous());
     let (xs, bs, gs) = (states.storage::<f32>(), boxes.storage::<f32>(), grad.storage::<f32>());
     let row = steps * STATE_FEATURES;
-    let mut out = vec![0.0f32; n * steps * STATE_DIM];
+    let mut out = crate::kernels::zeroed(n * steps * STATE_DIM);
     // One task per sender u, its receivers v summed in order.
     out.par_chunks_mut(steps * STATE_DIM).enumerate().for_each(|(u, du)| {
         let from = &bs[3 * u..3 * u + 3];
