@@ -211,7 +211,7 @@ impl Backbone {
         for c in &self.header {
             x = c.forward(x);
         }
-        HeaderOutput { logits: self.cls.forward(x.clone()), boxes: self.reg.forward(x.clone()), features: x }
+        HeaderOutput { logits: crate::kernels::conv2d(&self.cls, x.clone()), boxes: crate::kernels::conv2d(&self.reg, x.clone()), features: x }
     }
 }
 

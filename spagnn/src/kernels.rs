@@ -26,9 +26,8 @@
 //! is one task, with burn-flex's own arithmetic (the same bits, where burn-flex runs one thread); backward,
 //! the features' gradient is scattered per plane, one task a plane.
 //!
-//! [`conv2d`] takes this path for bias-free, ungrouped, explicitly and symmetrically padded convolutions
-//! on `flex` (every 3 x 3 and 1 x 1 convolution of the backbone and CNN_R), and [`Conv2d::forward`]
-//! otherwise; [`grid_sample`] for every sampling on `flex`. `INTERPLAY_FLEX_KERNELS=burn` turns both off,
+//! [`conv2d`] takes this path for ungrouped, explicitly and symmetrically padded convolutions on `flex`
+//! (every convolution of the model; a bias is added after, by burn), and [`Conv2d::forward`] otherwise; [`grid_sample`] for every sampling on `flex`. `INTERPLAY_FLEX_KERNELS=burn` turns both off,
 //! for side-by-side timing (`harness bench model`).
 
 use burn::backend::autodiff::NodeId;
@@ -213,12 +212,20 @@ pub fn conv2d(conv: &Conv2d, x: Tensor<4>) -> Tensor<4> {
         PaddingConfig2d::Explicit(top, left, bottom, right) if top == bottom && left == right => [top, left],
         _ => return conv.forward(x),
     };
-    if conv.bias.is_some() || conv.groups != 1 || !is_flex(&x.device()) || burn_grads() {
+    if conv.groups != 1 || !is_flex(&x.device()) || burn_grads() {
         return conv.forward(x);
     }
     let options = ConvOptions::new(conv.stride, padding, conv.dilation, 1);
     let out = <burn::backend::Dispatch as ConvKernels>::conv2d_gemm_grads(x.into_dispatch(), conv.weight.val().into_dispatch(), options);
-    Tensor::from_dispatch(out)
+    let y = Tensor::from_dispatch(out);
+    // A bias (the header's two output convolutions) is added after, by burn, which also takes its gradient.
+    match &conv.bias {
+        Some(bias) => {
+            let c = bias.dims()[0];
+            y + bias.val().reshape([1, c, 1, 1])
+        }
+        None => y,
+    }
 }
 
 /// `interpolate(x, bilinear, align_corners = false, size)`, with this module's kernels on `flex` for f32 maps.
@@ -1211,23 +1218,32 @@ mod tests {
         assert_eq!(conv2d(&conv, none).dims(), [0, 4, 6, 9]);
     }
 
-    /// Through the whole autodiff path: the module's forward is burn's bit for bit, and the gradients of a
-    /// loss reach the input and the weight as burn's own convolution gives them.
+    /// Through the whole autodiff path, with and without a bias: the forward is burn's up to float rounding,
+    /// and the gradients of a loss reach the input, the weight and the bias as burn's own convolution gives
+    /// them.
     #[test]
     fn autodiff_path_matches_conv2d_forward() {
         let device = Device::flex().autodiff();
-        let conv = Conv2dConfig::new([3, 4], [3, 3]).with_stride([2, 2]).with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1)).with_bias(false).init(&device);
-        let x = Tensor::<4>::random([2, 3, 9, 10], Distribution::Uniform(-1.0, 1.0), &device).require_grad();
-        let ours = conv2d(&conv, x.clone());
-        let theirs = conv.forward(x.clone());
-        let close = |a: Tensor<4>, b: Tensor<4>| (a - b).abs().max().into_scalar::<f32>();
-        assert!(close(ours.clone(), theirs.clone()) < 1e-5, "forward");
-        let weights = Tensor::<4>::random(ours.dims(), Distribution::Uniform(-1.0, 1.0), &device);
-        let g_ours = (ours * weights.clone()).sum().backward();
-        let g_theirs = (theirs * weights).sum().backward();
-        let dx = close(x.grad(&g_ours).expect("x grad"), x.grad(&g_theirs).expect("x grad"));
-        let dw = close(conv.weight.grad(&g_ours).expect("w grad"), conv.weight.grad(&g_theirs).expect("w grad"));
-        assert!(dx < 1e-5 && dw < 1e-4, "input {dx}, weight {dw}");
+        for (bias, stride, k) in [(false, 2, 3), (true, 1, 1), (true, 2, 3)] {
+            let p = k / 2;
+            let conv = Conv2dConfig::new([3, 4], [k, k]).with_stride([stride, stride]).with_padding(PaddingConfig2d::Explicit(p, p, p, p)).with_bias(bias).init(&device);
+            let x = Tensor::<4>::random([2, 3, 9, 10], Distribution::Uniform(-1.0, 1.0), &device).require_grad();
+            let ours = conv2d(&conv, x.clone());
+            let theirs = conv.forward(x.clone());
+            let close = |a: Tensor<4>, b: Tensor<4>| (a - b).abs().max().into_scalar::<f32>();
+            assert!(close(ours.clone(), theirs.clone()) < 1e-5, "forward");
+            let weights = Tensor::<4>::random(ours.dims(), Distribution::Uniform(-1.0, 1.0), &device);
+            let g_ours = (ours * weights.clone()).sum().backward();
+            let g_theirs = (theirs * weights).sum().backward();
+            let dx = close(x.grad(&g_ours).expect("x grad"), x.grad(&g_theirs).expect("x grad"));
+            let dw = close(conv.weight.grad(&g_ours).expect("w grad"), conv.weight.grad(&g_theirs).expect("w grad"));
+            assert!(dx < 1e-5 && dw < 1e-4, "input {dx}, weight {dw}");
+            if let Some(b) = &conv.bias {
+                let (ours, theirs) = (b.grad(&g_ours).expect("bias grad"), b.grad(&g_theirs).expect("bias grad"));
+                let db = (ours - theirs).abs().max().into_scalar::<f32>();
+                assert!(db < 1e-4, "bias {db}");
+            }
+        }
         assert!(is_flex(&device) && is_flex(&Device::flex()));
     }
 }
