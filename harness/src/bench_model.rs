@@ -77,7 +77,12 @@ struct Side {
     train_ms: f64,
 }
 
+/// Our side, timed on a thread of rayon's pool as the model's entry points run (`spagnn::compute::on_pool`).
 fn ours(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize, device: &Device) -> Side {
+    spagnn::compute::on_pool(|| ours_on_pool(cfg, actors, warmup, iters, device))
+}
+
+fn ours_on_pool(cfg: &SpagnnConfig, actors: usize, warmup: usize, iters: usize, device: &Device) -> Side {
     let device = device.clone();
     let s = sample(cfg, actors);
     let boxes: Vec<BevBox> = s.actors.iter().map(|a| a.bbox).collect();

@@ -81,6 +81,7 @@ fn main() {
     for _ in 0..iters {
         let t0 = std::time::Instant::now();
         match part {
+            "header" if std::env::var("PP_INPOOL").is_ok() => rayon::scope(|_| drop(model.header(lidar.clone(), map.clone()).features.into_data())),
             "header" => drop(model.header(lidar.clone(), map.clone()).features.into_data()),
             "second" => drop(model.forecast_states(features.clone(), &boxes).into_data()),
             _ => {

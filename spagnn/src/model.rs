@@ -210,6 +210,10 @@ impl Spagnn {
     /// and each box is voted over every view's candidates ([`fuse`]); the second stage reads the plain view's
     /// features. With no turned view this is the plain decoding (top-k, NMS, voting).
     pub fn infer_views(&self, cfg: &SpagnnConfig, input: &SampleInput, turned: &[(SampleInput, f32)], device: &Device) -> Vec<DetectionForecast> {
+        crate::compute::on_pool(|| self.infer_views_on_pool(cfg, input, turned, device))
+    }
+
+    fn infer_views_on_pool(&self, cfg: &SpagnnConfig, input: &SampleInput, turned: &[(SampleInput, f32)], device: &Device) -> Vec<DetectionForecast> {
         let d = &cfg.detect;
         let (lidar, map) = Self::input_tensors(cfg, &[input], device);
         let out = self.header(lidar, map);

@@ -132,6 +132,10 @@ impl Trainer {
     /// One iteration on `samples` (a batch). Returns the logged terms and whether each sample's second stage
     /// got ground-truth boxes.
     pub fn step(&mut self, samples: &[&TrainSample]) -> Result<(LossPoint, Vec<bool>), TrainError> {
+        crate::compute::on_pool(|| self.step_on_pool(samples))
+    }
+
+    fn step_on_pool(&mut self, samples: &[&TrainSample]) -> Result<(LossPoint, Vec<bool>), TrainError> {
         let p = self.config.gt_box_probability(self.iteration);
         let mut rng = iteration_rng(self.config.train.seed, self.iteration);
         let use_gt: Vec<bool> = samples.iter().map(|_| rng.random_bool(p)).collect();
