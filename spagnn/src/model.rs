@@ -116,13 +116,18 @@ impl Spagnn {
     pub fn input_tensors(cfg: &SpagnnConfig, inputs: &[&SampleInput], device: &Device) -> (Tensor<4>, Tensor<4>) {
         let (ny, nx) = (cfg.input.ny, cfg.input.nx);
         let b = inputs.len();
-        let lidar: Vec<f32> = inputs.iter().flat_map(|s| s.lidar.iter().copied()).collect();
-        let mc = cfg.input.map_channels.max(1);
-        let map: Vec<f32> = if cfg.input.map_channels == 0 {
-            vec![0.0; b * ny * nx]
-        } else {
-            inputs.iter().flat_map(|s| s.map.iter().copied()).collect()
+        // Each sample's planes copied whole (a flat_map collect copied element by element and grew the vector:
+        // 250-290 ms for the paper grid's 280 MB).
+        let concat = |part: fn(&SampleInput) -> &[f32]| {
+            let mut v = Vec::with_capacity(inputs.iter().map(|s| part(s).len()).sum());
+            for s in inputs {
+                v.extend_from_slice(part(s));
+            }
+            v
         };
+        let lidar = concat(|s| &s.lidar);
+        let mc = cfg.input.map_channels.max(1);
+        let map: Vec<f32> = if cfg.input.map_channels == 0 { vec![0.0; b * ny * nx] } else { concat(|s| &s.map) };
         (
             Tensor::<4>::from_data(TensorData::new(lidar, [b, cfg.input.lidar_channels, ny, nx]), device),
             Tensor::<4>::from_data(TensorData::new(map, [b, mc, ny, nx]), device),
