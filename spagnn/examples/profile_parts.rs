@@ -17,9 +17,15 @@ use spagnn::train::Trainer;
 use spagnn::{ActorTarget, BevBox, Device, SampleInput, Spagnn, SpagnnConfig};
 
 fn main() {
+    // As `harness` runs: glibc keeps freed memory (unless PP_GLIBC_DEFAULTS is set, for A/B), and the loop runs
+    // on a rayon worker (`on_pool`).
     if std::env::var("PP_GLIBC_DEFAULTS").is_err() {
         spagnn::compute::keep_freed_memory();
     }
+    spagnn::compute::on_pool(run);
+}
+
+fn run() {
     let args: Vec<String> = std::env::args().collect();
     let part = args.get(1).map(String::as_str).unwrap_or("forward");
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
@@ -55,7 +61,7 @@ fn main() {
             let grads = model.loss(&cfg, &[&s], &[true], &device).total.backward();
             let grads = GradientsParams::from_grads(grads, &model);
             let t0 = std::time::Instant::now();
-            model = if std::env::var("PP_CLONE").is_ok() { optim.step(cfg.learning_rate(), model.clone(), grads) } else { optim.step(cfg.learning_rate(), model, grads) };
+            model = optim.step(cfg.learning_rate(), model, grads);
             times.push(t0.elapsed().as_secs_f64() * 1e3);
         }
         times.sort_by(f64::total_cmp);
@@ -81,7 +87,6 @@ fn main() {
     for _ in 0..iters {
         let t0 = std::time::Instant::now();
         match part {
-            "header" if std::env::var("PP_INPOOL").is_ok() => rayon::scope(|_| drop(model.header(lidar.clone(), map.clone()).features.into_data())),
             "header" => drop(model.header(lidar.clone(), map.clone()).features.into_data()),
             "second" => drop(model.forecast_states(features.clone(), &boxes).into_data()),
             _ => {
