@@ -100,7 +100,8 @@ fn update_slices(p: &mut [f32], g: &[f32], m1: &mut [f32], m2: &mut [f32], first
 }
 
 impl FusedAdam {
-    /// The fused step, or `None` (with the inputs handed back) when a tensor is not a `flex` f32 one.
+    /// The fused step, or the inputs handed back (`Err`) when a tensor is not a `flex` f32 one of the same shape,
+    /// or the state is not plain Adam's (AMSGrad).
     #[allow(clippy::type_complexity)]
     fn fused<const D: usize>(
         &self,

@@ -45,7 +45,7 @@ impl NormKernels for Flex {
         let n = x.shape().num_elements();
         // Inference: the convolution's output is this op's alone, so it is normalised in place.
         let mut x = if x.is_unique() && x.layout().contiguous_offsets() == Some((0, n)) && x.storage::<f32>().len() == n { x } else { x.to_contiguous() };
-        let stats = statistics(&geometry, &x.storage::<f32>()[..n], epsilon);
+        let stats = statistics(&geometry, values(&x), epsilon);
         match x.try_storage_mut::<f32>() {
             Some(v) if v.len() == n => {
                 normalise(&geometry, v, values(&gamma), values(&beta), &stats, relu);
@@ -393,6 +393,19 @@ mod tests {
         let many = run();
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(run);
         assert_eq!(many, one);
+    }
+
+    #[test]
+    fn a_slice_of_a_batch_normalises_as_burns_and_leaves_the_batch_alone() {
+        // The second sample of a batch, a view that shares the batch's storage.
+        let device = Device::flex();
+        let n = norm(&device, 8, 2);
+        let batch = Tensor::<4>::from_data(TensorData::new(wave(2 * 8 * 5 * 4, 2.0, 0.3), [2, 8, 5, 4]), &device);
+        let second = batch.clone().narrow(0, 1, 1);
+        let ours = values_of(group_norm(&n, second.clone(), true));
+        let theirs = values_of(relu(n.forward(second)));
+        close(&ours, &theirs, 1e-5);
+        assert_eq!(values_of(batch.clone()), wave(2 * 8 * 5 * 4, 2.0, 0.3), "the batch is not written");
     }
 
     #[test]
