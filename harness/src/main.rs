@@ -80,7 +80,6 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    spagnn::compute::keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Scenario(a) => cmd_scenario::scenario(&a),

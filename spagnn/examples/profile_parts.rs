@@ -17,11 +17,7 @@ use spagnn::train::Trainer;
 use spagnn::{ActorTarget, BevBox, Device, SampleInput, Spagnn, SpagnnConfig};
 
 fn main() {
-    // As `harness` runs: glibc keeps freed memory (unless PP_GLIBC_DEFAULTS is set, for A/B), and the loop runs
-    // on a rayon worker (`on_pool`).
-    if std::env::var("PP_GLIBC_DEFAULTS").is_err() {
-        spagnn::compute::keep_freed_memory();
-    }
+    // As the model's entry points run: on a rayon worker (`on_pool`).
     spagnn::compute::on_pool(run);
 }
 

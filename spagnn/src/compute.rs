@@ -14,25 +14,6 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// Keeps the memory the model frees inside the process, for the next pass to reuse (glibc only; elsewhere
-/// nothing). Call it once, at the start of a process that runs the model.
-///
-/// A forward pass allocates and frees many large feature maps. glibc gives a freed block above its mmap
-/// threshold back to the kernel, and trims the heap's top above its trim threshold, so the next pass takes
-/// fresh pages and a page fault for each 4 KiB: the paper preset's forward had about 10000 a pass, and took
-/// 195-200 ms instead of 170-175. Fixed thresholds (32 MiB for mmap, glibc's maximum; 2 GiB for trimming)
-/// keep those blocks for reuse. Both are needed: either one alone turns off glibc's adaptive thresholds and
-/// was slower than neither (measured with `GLIBC_TUNABLES`). The cost: the process keeps its peak heap.
-pub fn keep_freed_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets allocator parameters; it is called before the model allocates, and glibc
-    // serialises it with allocation.
-    unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
-    }
-}
-
 use burn::tensor::{Device, Tensor, TensorData};
 
 /// Runs `f` on a thread of rayon's global pool, the one that burn-flex and this crate's kernels split their work
