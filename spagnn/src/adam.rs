@@ -15,6 +15,8 @@ use burn::optim::{Adam, AdamConfig, AdamState, AdaptiveMomentumState, LearningRa
 use burn::tensor::{DType, Device, Tensor, TensorData};
 use rayon::prelude::*;
 
+use crate::kernels::{values, writable};
+
 /// burn's `AdamConfig` defaults, which the trainer uses.
 const BETA_1: f32 = 0.9;
 const BETA_2: f32 = 0.999;
@@ -46,19 +48,6 @@ fn flex_f32<const D: usize>(t: Tensor<D>) -> Result<FlexTensor, Tensor<D>> {
 
 fn to_tensor<const D: usize>(f: FlexTensor) -> Tensor<D> {
     Tensor::from_dispatch(DispatchTensor { kind: DispatchTensorKind::Flex(BackendTensor::Float(f)), autodiff: DispatchAutodiffContext::Disabled })
-}
-
-/// `f` as a uniquely owned, contiguous tensor whose storage is exactly its elements (a copy only when it is
-/// shared or strided), so that it can be written in place.
-fn writable(f: FlexTensor) -> FlexTensor {
-    let n = f.layout().num_elements();
-    if f.is_unique() && f.layout().contiguous_offsets() == Some((0, n)) && f.storage::<f32>().len() == n {
-        return f;
-    }
-    let shape = f.layout().shape().clone();
-    let c = f.to_contiguous();
-    let (start, _) = c.layout().contiguous_offsets().expect("to_contiguous gives a contiguous layout");
-    FlexTensor::from_data(TensorData::new(c.storage::<f32>()[start..start + n].to_vec(), shape))
 }
 
 /// The scalars of step `time` (1-based), as burn computes them.
@@ -146,10 +135,9 @@ impl FusedAdam {
         let first = time == 1;
         let factors = Factors::new(lr, time);
         let g = g.to_contiguous();
-        let (gs, _) = g.layout().contiguous_offsets().expect("to_contiguous gives a contiguous layout");
         let (mut p, mut m1, mut m2) = (writable(p), m1, m2);
         {
-            let gv = &g.storage::<f32>()[gs..gs + n];
+            let gv = values(&g);
             let pv = p.try_storage_mut::<f32>().expect("writable gives a unique tensor");
             let m1v = m1.try_storage_mut::<f32>().expect("writable gives a unique tensor");
             let m2v = m2.try_storage_mut::<f32>().expect("writable gives a unique tensor");
@@ -217,8 +205,8 @@ mod tests {
     }
 
     fn values(m: &Linear) -> Vec<f32> {
-        let mut v = m.weight.val().into_data().to_vec::<f32>().unwrap();
-        v.extend(m.bias.as_ref().unwrap().val().into_data().to_vec::<f32>().unwrap());
+        let mut v = m.weight.val().into_data().try_to_vec::<f32>().unwrap();
+        v.extend(m.bias.as_ref().unwrap().val().into_data().try_to_vec::<f32>().unwrap());
         v
     }
 
@@ -265,7 +253,7 @@ mod tests {
         let (a, _) = ours.step(1e-2, a, g.clone(), sa);
         let (b, _) = theirs.step(1e-2, b, g, sb);
         assert_eq!(a.dtype(), DType::F64);
-        assert_ne!(a.clone().into_data().to_vec::<f64>().unwrap(), p.into_data().to_vec::<f64>().unwrap());
-        assert_eq!(a.into_data().to_vec::<f64>().unwrap(), b.into_data().to_vec::<f64>().unwrap());
+        assert_ne!(a.clone().into_data().try_to_vec::<f64>().unwrap(), p.into_data().try_to_vec::<f64>().unwrap());
+        assert_eq!(a.into_data().try_to_vec::<f64>().unwrap(), b.into_data().try_to_vec::<f64>().unwrap());
     }
 }

@@ -174,8 +174,26 @@ impl<C: CheckpointStrategy> ConvKernels for Autodiff<Flex, C> {
     }
 }
 
+/// A contiguous f32 tensor's elements (from its layout's offset).
+pub(crate) fn values(t: &FlexTensor) -> &[f32] {
+    let n = t.layout().num_elements();
+    let (start, _) = t.layout().contiguous_offsets().expect("a contiguous tensor");
+    &t.storage::<f32>()[start..start + n]
+}
+
+/// `t` as a uniquely owned, contiguous f32 tensor whose storage is exactly its elements (a copy only when it is
+/// shared, strided or offset), so that it can be written in place.
+pub(crate) fn writable(t: FlexTensor) -> FlexTensor {
+    let n = t.layout().num_elements();
+    if t.is_unique() && t.layout().contiguous_offsets() == Some((0, n)) && t.storage::<f32>().len() == n {
+        return t;
+    }
+    let shape = t.layout().shape().clone();
+    FlexTensor::from_data(TensorData::new(values(&t.to_contiguous()).to_vec(), shape))
+}
+
 /// `n` zeros, written by every thread for a large buffer: a serial memset of a feature map or an im2col matrix
-/// leaves the other cores idle (the allocator keeps freed memory, so its zeros are written, not mapped).
+/// leaves the other cores idle (memory the allocator hands out again has to be zeroed by writing).
 pub(crate) fn zeroed(n: usize) -> Vec<f32> {
     let mut v = Vec::new();
     grow_zeroed(&mut v, n);

@@ -30,6 +30,8 @@ use burn::tensor::activation::relu;
 use burn::tensor::{DType, Tensor, TensorData};
 use rayon::prelude::*;
 
+use crate::kernels::{values, writable};
+
 /// The extension: GroupNorm of `x` `[b, c, h, w]` with per-channel `gamma`, `beta` `[c]`, then a ReLU when
 /// `relu`.
 #[backend_extension(Flex, Autodiff)]
@@ -42,17 +44,12 @@ impl NormKernels for Flex {
     fn group_norm_fused(x: FloatTensor<Self>, gamma: FloatTensor<Self>, beta: FloatTensor<Self>, groups: usize, epsilon: f64, relu: bool) -> FloatTensor<Self> {
         let (gamma, beta) = (gamma.to_contiguous(), beta.to_contiguous());
         let geometry = Geometry::of(&x, groups);
-        let n = x.shape().num_elements();
         // Inference: the convolution's output is this op's alone, so it is normalised in place.
-        let mut x = if x.is_unique() && x.layout().contiguous_offsets() == Some((0, n)) && x.storage::<f32>().len() == n { x } else { x.to_contiguous() };
+        let mut x = writable(x);
         let stats = statistics(&geometry, values(&x), epsilon);
-        match x.try_storage_mut::<f32>() {
-            Some(v) if v.len() == n => {
-                normalise(&geometry, v, values(&gamma), values(&beta), &stats, relu);
-                x
-            }
-            _ => forward(&geometry, &x, values(&gamma), values(&beta), &stats, relu),
-        }
+        let v = x.try_storage_mut::<f32>().expect("writable gives a unique tensor");
+        normalise(&geometry, v, values(&gamma), values(&beta), &stats, relu);
+        x
     }
 }
 
@@ -126,13 +123,6 @@ pub fn group_norm(norm: &GroupNorm, x: Tensor<4>, with_relu: bool) -> Tensor<4> 
         with_relu,
     );
     Tensor::from_dispatch(out)
-}
-
-/// A contiguous tensor's elements.
-fn values(t: &FlexTensor) -> &[f32] {
-    let n = t.shape().num_elements();
-    let (start, _) = t.layout().contiguous_offsets().expect("a contiguous tensor");
-    &t.storage::<f32>()[start..start + n]
 }
 
 /// A group's mean and reciprocal standard deviation.
@@ -337,7 +327,7 @@ mod tests {
     }
 
     fn values_of<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-        t.into_data().to_vec::<f32>().unwrap()
+        t.into_data().try_to_vec::<f32>().unwrap()
     }
 
     /// A fixed, irregular sequence.
