@@ -22,7 +22,7 @@ use spagnn::checkpoint::{LossPoint, sha256_hex};
 use spagnn::train::{TrainError, Trainer};
 use spagnn::{Spagnn, SpagnnConfig, Variant};
 
-use crate::model_io::{TrainSet, frame_record, test_time_turns};
+use crate::model_io::{LoadedSample, TrainSet, frame_record, test_time_turns};
 use crate::plot::{Chart, PALETTE, Series, render_chart};
 
 /// `harness train` arguments.
@@ -426,6 +426,9 @@ pub(crate) fn turn_angle(max_deg: f64, fraction: f64, seed: u64, it: u64, k: usi
 }
 
 /// Sample indices of iteration `it`: a permutation of all samples per epoch, drawn from `(seed, epoch)`.
+/// Batches read ahead by `train`'s loader thread.
+const PREFETCH_BATCHES: usize = 2;
+
 fn batch_indices(n: usize, batch: usize, seed: u64, it: u64) -> Vec<usize> {
     let mut out = Vec::with_capacity(batch);
     let mut cache: Option<(u64, Vec<usize>)> = None;
@@ -777,42 +780,65 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         spagnn::checkpoint::write_atomic(&a.out.join("metrics.json"), &crate::results::to_json(&serde_json::json!({"iteration": trainer.iteration, "validation_frames": val_ids.len(), "report": json}))?)?;
         Ok(())
     };
-    while trainer.iteration < a.iterations {
-        if stop.load(Ordering::SeqCst) {
-            bar.suspend(|| eprintln!("train: interrupted at iteration {}; saving", trainer.iteration));
-            save(&mut trainer)?;
-            bail!("interrupted at iteration {}; the checkpoint is saved, continue with --resume", trainer.iteration);
-        }
-        let idx = batch_indices(train_ids.len(), cfg.train.batch_size, cfg.train.seed, trainer.iteration);
-        let loaded: Vec<_> = idx.iter().enumerate().map(|(k, &i)| sets[train_ids[i].0].load_turned(&train_ids[i].1, turn_angle(a.turn_deg, a.turn_fraction, cfg.train.seed, trainer.iteration, k))).collect::<Result<_>>()?;
-        let samples: Vec<&spagnn::TrainSample> = loaded.iter().map(|l| &l.sample).collect();
-        let (point, _) = match trainer.step(&samples) {
-            Ok(p) => p,
-            Err(e @ TrainError::NonFinite { .. }) => {
-                bar.abandon();
-                bail!("{e}");
+    // Iteration `it`'s batch: a pure function of (seed, it), so a loader thread can read and voxelize the next
+    // batches while the model trains on this one (the batches, and so the run, are the same bit for bit).
+    let batch_for = |it: u64| -> Result<Vec<LoadedSample>> {
+        let idx = batch_indices(train_ids.len(), cfg.train.batch_size, cfg.train.seed, it);
+        idx.iter().enumerate().map(|(k, &i)| sets[train_ids[i].0].load_turned(&train_ids[i].1, turn_angle(a.turn_deg, a.turn_fraction, cfg.train.seed, it, k))).collect()
+    };
+    let (first_it, last_it) = (trainer.iteration, a.iterations);
+    std::thread::scope(|scope| -> Result<()> {
+        let (tx, batches) = std::sync::mpsc::sync_channel::<(u64, Result<Vec<LoadedSample>>)>(PREFETCH_BATCHES);
+        let load = &batch_for;
+        // The loader stops when the loop below drops `batches` (done, interrupted or failed).
+        scope.spawn(move || {
+            for it in first_it..last_it {
+                if tx.send((it, load(it))).is_err() {
+                    break;
+                }
             }
-            Err(e) => return Err(e.into()),
-        };
-        window.push(point);
-        if window.len() >= 10 || trainer.iteration == a.iterations {
-            let m = |f: fn(&LossPoint) -> f32| window.iter().map(f).sum::<f32>() / window.len() as f32;
-            let msg = format!("loss {:.3} (cls {:.3} box {:.3} nll {:.2}) p_gt {:.1}", m(|p| p.total), m(|p| p.cls), m(|p| p.reg), m(|p| p.nll), cfg.gt_box_probability(trainer.iteration));
-            if !std::io::IsTerminal::is_terminal(&std::io::stderr()) && trainer.iteration % 50 < 10 {
-                // No progress bar in a log file: a line every 50 iterations instead.
-                eprintln!("train: iteration {}/{} {:.2} s/it {msg}", trainer.iteration, a.iterations, started.elapsed().as_secs_f64() / (trainer.iteration - start_it).max(1) as f64);
+        });
+        while trainer.iteration < a.iterations {
+            if stop.load(Ordering::SeqCst) {
+                bar.suspend(|| eprintln!("train: interrupted at iteration {}; saving", trainer.iteration));
+                save(&mut trainer)?;
+                bail!("interrupted at iteration {}; the checkpoint is saved, continue with --resume", trainer.iteration);
             }
-            bar.set_message(msg);
-            window.clear();
+            let (it, loaded) = batches.recv().context("the batch loader stopped")?;
+            if it != trainer.iteration {
+                bail!("internal: the loader gave iteration {it}'s batch at iteration {}", trainer.iteration);
+            }
+            let loaded = loaded?;
+            let samples: Vec<&spagnn::TrainSample> = loaded.iter().map(|l| &l.sample).collect();
+            let (point, _) = match trainer.step(&samples) {
+                Ok(p) => p,
+                Err(e @ TrainError::NonFinite { .. }) => {
+                    bar.abandon();
+                    bail!("{e}");
+                }
+                Err(e) => return Err(e.into()),
+            };
+            window.push(point);
+            if window.len() >= 10 || trainer.iteration == a.iterations {
+                let m = |f: fn(&LossPoint) -> f32| window.iter().map(f).sum::<f32>() / window.len() as f32;
+                let msg = format!("loss {:.3} (cls {:.3} box {:.3} nll {:.2}) p_gt {:.1}", m(|p| p.total), m(|p| p.cls), m(|p| p.reg), m(|p| p.nll), cfg.gt_box_probability(trainer.iteration));
+                if !std::io::IsTerminal::is_terminal(&std::io::stderr()) && trainer.iteration % 50 < 10 {
+                    // No progress bar in a log file: a line every 50 iterations instead.
+                    eprintln!("train: iteration {}/{} {:.2} s/it {msg}", trainer.iteration, a.iterations, started.elapsed().as_secs_f64() / (trainer.iteration - start_it).max(1) as f64);
+                }
+                bar.set_message(msg);
+                window.clear();
+            }
+            bar.set_position(trainer.iteration);
+            if trainer.iteration % a.checkpoint_every.max(1) == 0 {
+                save(&mut trainer)?;
+            }
+            if a.val_every > 0 && trainer.iteration % a.val_every == 0 && trainer.iteration < a.iterations {
+                run_validation(&mut trainer, &bar)?;
+            }
         }
-        bar.set_position(trainer.iteration);
-        if trainer.iteration % a.checkpoint_every.max(1) == 0 {
-            save(&mut trainer)?;
-        }
-        if a.val_every > 0 && trainer.iteration % a.val_every == 0 && trainer.iteration < a.iterations {
-            run_validation(&mut trainer, &bar)?;
-        }
-    }
+        Ok(())
+    })?;
     bar.finish_and_clear();
     run_validation(&mut trainer, &bar)?;
     save(&mut trainer)?;

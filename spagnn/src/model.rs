@@ -112,6 +112,13 @@ impl Spagnn {
         Self { backbone: Backbone::new(cfg, device), second: SecondStage::new(cfg, device) }
     }
 
+    /// This model with its parameters numbered in module order. burn draws each new parameter's id at random,
+    /// and the ids are written into `model.bpk` (and key Adam's state), so two fresh runs of the same command
+    /// gave the same weights in files that differed; numbered, a fresh run's checkpoint is the same file.
+    pub fn with_numbered_params(self) -> Self {
+        self.map(&mut NumberParams(0))
+    }
+
     /// The batch's input tensors.
     pub fn input_tensors(cfg: &SpagnnConfig, inputs: &[&SampleInput], device: &Device) -> (Tensor<4>, Tensor<4>) {
         let (ny, nx) = (cfg.input.ny, cfg.input.nx);
@@ -268,6 +275,30 @@ impl Spagnn {
                 DetectionForecast { detection: d, forecast }
             })
             .collect()
+    }
+}
+
+/// Gives each parameter it visits the next id of a fixed sequence ([`Spagnn::with_numbered_params`]).
+struct NumberParams(u64);
+
+impl NumberParams {
+    fn next<T: burn::module::ParameterValue>(&mut self, param: burn::module::Param<T>) -> burn::module::Param<T> {
+        self.0 += 1;
+        let (_, value, mapper) = param.consume();
+        // A fixed prefix ("SPAGNN") keeps the numbers apart from small ids anyone else might pick.
+        burn::module::Param::from_mapped_value(burn::module::ParamId::from(0x5350_4147_4e4e_0000 | self.0), value, mapper)
+    }
+}
+
+impl burn::module::ModuleMapper for NumberParams {
+    fn map_float<const D: usize>(&mut self, param: burn::module::Param<Tensor<D>>) -> burn::module::Param<Tensor<D>> {
+        self.next(param)
+    }
+    fn map_int<const D: usize>(&mut self, param: burn::module::Param<Tensor<D, burn::tensor::Int>>) -> burn::module::Param<Tensor<D, burn::tensor::Int>> {
+        self.next(param)
+    }
+    fn map_bool<const D: usize>(&mut self, param: burn::module::Param<Tensor<D, burn::tensor::Bool>>) -> burn::module::Param<Tensor<D, burn::tensor::Bool>> {
+        self.next(param)
     }
 }
 

@@ -71,7 +71,7 @@ impl Trainer {
     pub fn new(cfg: SpagnnConfig, device: &Device) -> Self {
         let device = device.clone().autodiff();
         device.seed(cfg.train.seed);
-        let model = Spagnn::new(&cfg, &device);
+        let model = Spagnn::new(&cfg, &device).with_numbered_params();
         let model = if cfg.train.freeze_backbone { model.freeze_backbone() } else { model };
         let optim = adam(&cfg);
         Self { config: cfg, model: Some(model), optim, device, iteration: 0, state: TrainState::default(), fresh_optimizer: true }
@@ -96,7 +96,7 @@ impl Trainer {
         t.config.sensor_rays = loaded.config.sensor_rays;
         t.config.sensor_ray_gain = loaded.config.sensor_ray_gain;
         t.config.free_space = loaded.config.free_space;
-        let model = t.model.take().expect("a new trainer has its model").with_backbone_of(&loaded.model);
+        let model = t.model.take().expect("a new trainer has its model").with_backbone_of(&loaded.model).with_numbered_params();
         t.model = Some(if t.config.train.freeze_backbone { model.freeze_backbone() } else { model });
         Ok(t)
     }
@@ -170,12 +170,31 @@ impl Trainer {
 
     /// Saves a training checkpoint (with the optimizer state) into `dir`.
     pub fn save(&mut self, dir: &std::path::Path) -> Result<(), TrainError> {
-        let bytes = self.optim.into_bytes().map_err(|e| CheckpointError::File { path: dir.join(checkpoint::OPTIMIZER_FILE), message: e.to_string() })?;
+        let file_error = |message: String| CheckpointError::File { path: dir.join(checkpoint::OPTIMIZER_FILE), message };
+        let bytes = self.optim.into_bytes().map_err(|e| file_error(e.to_string()))?;
+        let bytes = in_name_order(bytes).map_err(|e| file_error(e.to_string()))?;
         self.state.iteration = self.iteration;
         let bytes: &[u8] = &bytes;
         self.state = checkpoint::save(dir, &self.config, &self.model().valid(), Some(bytes), &self.state)?;
         Ok(())
     }
+}
+
+/// An optimizer record rewritten with its tensors in name order. burn writes Adam's per-parameter state in the
+/// order of a `HashMap`, which changes from run to run; in name order the same state is the same file.
+fn in_name_order(bytes: burn::tensor::Bytes) -> Result<burn::tensor::Bytes, burn_pack::Error> {
+    let reader = burn_pack::Reader::from_bytes(bytes)?;
+    let (scalars, metadata) = (reader.scalars().clone(), reader.metadata().clone());
+    let mut tensors = reader.into_tensors()?;
+    tensors.sort_by(|a, b| a.name.cmp(&b.name));
+    let mut writer = burn_pack::Writer::new(tensors);
+    for (key, value) in &scalars {
+        writer = writer.with_scalar(key, *value);
+    }
+    for (key, value) in &metadata {
+        writer = writer.with_metadata(key, value);
+    }
+    writer.into_bytes()
 }
 
 #[cfg(test)]
@@ -278,6 +297,25 @@ mod tests {
         assert!(Trainer::with_backbone_of(other, &device, &dir).is_err());
         let _ = std::fs::remove_dir_all(dir);
         let _ = std::fs::remove_dir_all(dir_b);
+    }
+
+    #[test]
+    fn the_same_fresh_run_writes_the_same_checkpoint_files() {
+        let device = Device::flex();
+        let s = sample(5.0);
+        let run = |name: &str| {
+            let mut t = Trainer::new(SpagnnConfig::tiny(input()), &device);
+            t.step(&[&s]).unwrap();
+            let dir = tmp(name);
+            t.save(&dir).unwrap();
+            let files = [checkpoint::MODEL_FILE, checkpoint::OPTIMIZER_FILE, checkpoint::STATE_FILE].map(|f| std::fs::read(dir.join(f)).unwrap());
+            let _ = std::fs::remove_dir_all(dir);
+            files
+        };
+        let (a, b) = (run("same-a"), run("same-b"));
+        assert!(a[0] == b[0], "model.bpk differs between two runs of the same command");
+        assert!(a[1] == b[1], "optimizer.bpk differs between two runs of the same command");
+        assert!(a[2] == b[2], "state.json (which holds both files' sha256) differs");
     }
 
     #[test]
