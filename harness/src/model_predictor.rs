@@ -104,13 +104,22 @@ impl ModelPredictor {
 mod tests {
     use spagnn::{BevBox, SampleInput, Spagnn};
 
-    /// The shipped second stages (Table III's and Table I's end-to-end rows) are different predictors, not one
-    /// model under several names: on the same input, through the one backbone they share (frozen, identical
-    /// features), their forecasts for the same three boxes differ pairwise.
+    /// The shipped second stages are different predictors, not one model under several names: on the same
+    /// input, through the backbone each group shares (frozen, identical features), their forecasts for the same
+    /// three boxes differ pairwise. Table III's six share the main job's backbone (`spagnn_cpu`'s); Table I's
+    /// end-to-end rows share the one they were trained on (iteration 83000's, see models/README.md).
     #[test]
     fn the_shipped_second_stages_forecast_differently_from_one_shared_backbone() {
+        let table3 = ["spagnn", "mlp", "mlp_rroi", "gnn", "gnn_global_boxes", "gnn_relative_boxes", "spagnn_stage2"];
+        let e2e = ["e2e_slstm", "e2e_csp", "e2e_carnet"];
+        for (group, names) in [("Table III", &table3[..]), ("Table I", &e2e[..])] {
+            second_stages_differ_on_one_backbone(group, names);
+        }
+    }
+
+    /// The first name is the group's backbone; the others are compared pairwise.
+    fn second_stages_differ_on_one_backbone(group: &str, names: &[&str]) {
         let root = traffic::pyenv::project_root().join("models");
-        let names = ["mlp", "mlp_rroi", "gnn", "gnn_global_boxes", "gnn_relative_boxes", "spagnn_stage2", "e2e_slstm", "e2e_csp", "e2e_carnet"];
         let device = spagnn::Compute::Flex.device().unwrap();
         let mut features: Option<Vec<f32>> = None;
         let mut outputs: Vec<(&str, Vec<f32>)> = Vec::new();
@@ -142,7 +151,10 @@ mod tests {
             let f_values: Vec<f32> = f.clone().into_data().try_to_vec::<f32>().unwrap();
             match &features {
                 None => features = Some(f_values),
-                Some(first) => assert!(first == &f_values, "{name}: its backbone is not the shared one"),
+                Some(first) => assert!(first == &f_values, "{group}: {name}'s backbone is not {}'s", names[0]),
+            }
+            if group == "Table III" && *name == "spagnn" {
+                continue; // the main job's model: its backbone is the reference, its second stage is not a row
             }
             let o: Vec<f32> = loaded.model.forecast_states(f, &boxes).into_data().try_to_vec::<f32>().unwrap();
             assert_eq!(o.len(), boxes.len() * c.future_steps * 7, "{name}");
