@@ -425,10 +425,10 @@ pub(crate) fn turn_angle(max_deg: f64, fraction: f64, seed: u64, it: u64, k: usi
     angle
 }
 
-/// Sample indices of iteration `it`: a permutation of all samples per epoch, drawn from `(seed, epoch)`.
 /// Batches read ahead by `train`'s loader thread.
 const PREFETCH_BATCHES: usize = 2;
 
+/// Sample indices of iteration `it`: a permutation of all samples per epoch, drawn from `(seed, epoch)`.
 fn batch_indices(n: usize, batch: usize, seed: u64, it: u64) -> Vec<usize> {
     let mut out = Vec::with_capacity(batch);
     let mut cache: Option<(u64, Vec<usize>)> = None;

@@ -110,15 +110,14 @@ mod tests {
     /// end-to-end rows share the one they were trained on (iteration 83000's, see models/README.md).
     #[test]
     fn the_shipped_second_stages_forecast_differently_from_one_shared_backbone() {
-        let table3 = ["spagnn", "mlp", "mlp_rroi", "gnn", "gnn_global_boxes", "gnn_relative_boxes", "spagnn_stage2"];
-        let e2e = ["e2e_slstm", "e2e_csp", "e2e_carnet"];
-        for (group, names) in [("Table III", &table3[..]), ("Table I", &e2e[..])] {
-            second_stages_differ_on_one_backbone(group, names);
-        }
+        let table3 = ["mlp", "mlp_rroi", "gnn", "gnn_global_boxes", "gnn_relative_boxes", "spagnn_stage2"];
+        second_stages_differ_on_one_backbone("Table III", Some("spagnn"), &table3);
+        second_stages_differ_on_one_backbone("Table I", None, &["e2e_slstm", "e2e_csp", "e2e_carnet"]);
     }
 
-    /// The first name is the group's backbone; the others are compared pairwise.
-    fn second_stages_differ_on_one_backbone(group: &str, names: &[&str]) {
+    /// Every row's backbone gives `backbone`'s features (the first row's when `None`), and the rows' forecasts
+    /// differ pairwise.
+    fn second_stages_differ_on_one_backbone(group: &str, backbone: Option<&str>, rows: &[&str]) {
         let root = traffic::pyenv::project_root().join("models");
         let device = spagnn::Compute::Flex.device().unwrap();
         let mut features: Option<Vec<f32>> = None;
@@ -128,7 +127,8 @@ mod tests {
             BevBox { x: 20.0, y: -1.6, heading: std::f32::consts::PI, length: 4.9, width: 1.95 },
             BevBox { x: 1.6, y: 12.0, heading: -std::f32::consts::FRAC_PI_2, length: 4.5, width: 1.8 },
         ];
-        for name in names {
+        let reference = backbone.unwrap_or(rows[0]);
+        for (name, is_row) in backbone.into_iter().map(|b| (b, false)).chain(rows.iter().map(|r| (*r, true))) {
             let loaded = spagnn::checkpoint::load(&root.join(format!("{name}_cpu")), &device, false).unwrap_or_else(|e| panic!("{name}: {e}"));
             let c = &loaded.config;
             let (nx, ny) = (c.input.nx, c.input.ny);
@@ -151,10 +151,10 @@ mod tests {
             let f_values: Vec<f32> = f.clone().into_data().try_to_vec::<f32>().unwrap();
             match &features {
                 None => features = Some(f_values),
-                Some(first) => assert!(first == &f_values, "{group}: {name}'s backbone is not {}'s", names[0]),
+                Some(first) => assert!(first == &f_values, "{group}: {name}'s backbone is not {reference}'s"),
             }
-            if group == "Table III" && *name == "spagnn" {
-                continue; // the main job's model: its backbone is the reference, its second stage is not a row
+            if !is_row {
+                continue;
             }
             let o: Vec<f32> = loaded.model.forecast_states(f, &boxes).into_data().try_to_vec::<f32>().unwrap();
             assert_eq!(o.len(), boxes.len() * c.future_steps * 7, "{name}");
