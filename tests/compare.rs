@@ -1,5 +1,6 @@
 //! `harness compare`: differences between runs over the same frames with paired block-bootstrap intervals;
-//! the same inputs give the same bytes; runs over other frames, a lone run and a missing folder are refused.
+//! the same inputs give the same bytes; a group of seeds by its mean, with the seeds resampled; runs over other
+//! frames, a lone run, a missing folder and a malformed group are refused.
 
 use std::fs;
 use std::path::Path;
@@ -73,6 +74,40 @@ fn compare_separates_a_uniformly_better_run_and_is_reproducible() {
     assert_eq!(first, fs::read(out.join("compare.json")).expect("compare.json"));
     let reseeded = ok(harness(&["compare", "--run", &good, "--run", &bad, "--seed", "3"]), "compare --seed 3");
     assert_ne!(String::from_utf8_lossy(&reseeded.stdout), stdout);
+}
+
+#[test]
+fn a_group_of_seeds_is_compared_by_its_mean_with_its_spread_in_the_interval() {
+    // "model" trained with two seeds, off by 0.1 and 0.5 m everywhere; "other" by 0.4 m. The mean is 10 cm
+    // better, but one of the two seeds is 10 cm worse: drawing the seeds puts both signs in the interval.
+    let dir = scratch("compare_groups");
+    let s0 = write_run(&dir, "s0", &frames_jsonl(6, |_| 0.1));
+    let s1 = write_run(&dir, "s1", &frames_jsonl(6, |_| 0.5));
+    let other = write_run(&dir, "other", &frames_jsonl(6, |_| 0.4));
+    let out = dir.join("out");
+    let group = format!("model={s0},{s1}");
+    let printed = ok(harness(&["compare", "--run", &group, "--run", &other, "--out", out.to_str().expect("utf-8")]), "compare a group");
+    let stdout = String::from_utf8_lossy(&printed.stdout);
+    assert!(stdout.contains("is a group") && stdout.contains("| model | 2 |"), "{stdout}");
+    let r: serde_json::Value = serde_json::from_slice(&fs::read(out.join("compare.json")).expect("compare.json")).expect("JSON");
+    assert_eq!(r["runs"][0]["members"].as_array().map(Vec::len), Some(2), "{r}");
+    let l2_3s = &r["comparisons"][0]["statistics"][1];
+    let f = |v: &serde_json::Value| v.as_f64().expect("f64");
+    assert!((f(&l2_3s["a"]) - 30.0).abs() < 1e-6 && (f(&l2_3s["diff"]) + 10.0).abs() < 1e-6, "{l2_3s}");
+    let ci = [f(&l2_3s["ci95"][0]), f(&l2_3s["ci95"][1])];
+    assert!((ci[0] + 30.0).abs() < 1e-6 && (ci[1] - 10.0).abs() < 1e-6, "{ci:?}");
+    // The same seed alone is separated from `other`: its interval is the frames' only.
+    let alone = ok(harness(&["compare", "--run", &s0, "--run", &other]), "compare one seed");
+    assert!(String::from_utf8_lossy(&alone.stdout).contains("**-30.0 ["));
+    for (args, want) in [
+        (["compare", "--run", &format!("{s0},{s1}"), "--run", &other], "a group of runs needs a label"),
+        (["compare", "--run", &format!("model={s0},{s0}"), "--run", &other], "is listed twice"),
+        (["compare", "--run", &format!("model={s0},"), "--run", &other], "an empty folder name"),
+    ] {
+        let out = harness(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(want), "{args:?}: {stderr}");
+    }
 }
 
 #[test]

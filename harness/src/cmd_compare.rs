@@ -4,12 +4,15 @@
 //! and gives every difference of L2 at 1 s and 3 s and of the collision rates with its paired block-bootstrap
 //! interval (`metrics::compare`): printed, and with `--out` written as `compare.json`, `compare.md` and the
 //! picture `compare.png`.
+//!
+//! A label may name several runs (`--run LABEL=DIR,DIR,...`: one forecaster trained with several seeds); it is
+//! then compared as a group, by the mean of its runs, with the runs resampled too (`metrics::compare_groups`).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use metrics::{BootstrapConfig, Comparison, RunItems, Statistic, blocks, compare, run_items};
+use metrics::{BootstrapConfig, Comparison, RunItems, Statistic, blocks, compare_groups, run_items};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -20,7 +23,8 @@ use crate::results::{read_frames, to_json};
 #[derive(Args, Debug)]
 pub struct CompareArgs {
     /// A run: a folder holding `frames.jsonl` (or the file itself), as DIR or LABEL=DIR; at least two, all over
-    /// the same frames. The label defaults to the folder's name.
+    /// the same frames. The label defaults to the folder's name. LABEL=DIR,DIR,... makes a group of runs (one
+    /// forecaster trained with several seeds), compared by the mean of its runs with the runs resampled as well.
     #[arg(long = "run", required = true)]
     runs: Vec<String>,
     /// The label of the run the others are compared against (A in A - B); default the first.
@@ -49,8 +53,7 @@ pub struct CompareArgs {
 
 /// One run as `compare.json` lists it: its own values over all of its items.
 #[derive(Debug, Serialize)]
-struct RunRow {
-    label: String,
+struct MemberRow {
     frames_jsonl: PathBuf,
     score_threshold: f64,
     achieved_recall: f64,
@@ -59,6 +62,23 @@ struct RunRow {
     l2_cm_3s: f64,
     collision_permille_1s: f64,
     collision_permille_3s: f64,
+}
+
+/// One label as `compare.json` lists it: its runs (one, or a group's) and the mean of their values.
+#[derive(Debug, Serialize)]
+struct RunRow {
+    label: String,
+    members: Vec<MemberRow>,
+    l2_cm_1s: f64,
+    l2_cm_3s: f64,
+    collision_permille_1s: f64,
+    collision_permille_3s: f64,
+}
+
+impl RunRow {
+    fn values(&self) -> [f64; 4] {
+        [self.l2_cm_1s, self.l2_cm_3s, self.collision_permille_1s, self.collision_permille_3s]
+    }
 }
 
 /// A - B for every statistic.
@@ -81,25 +101,53 @@ struct CompareReport {
     comparisons: Vec<PairRow>,
 }
 
-/// `LABEL=DIR` or `DIR` -> (label, frames.jsonl path).
-fn parse_run(spec: &str) -> Result<(String, PathBuf)> {
-    let (label, path) = match spec.split_once('=') {
-        Some((l, p)) if !l.is_empty() && !l.contains('/') => (Some(l.to_string()), PathBuf::from(p)),
-        _ => (None, PathBuf::from(spec)),
+/// `LABEL=DIR`, `DIR` or `LABEL=DIR,DIR,...` -> (label, the frames.jsonl paths).
+fn parse_run(spec: &str) -> Result<(String, Vec<PathBuf>)> {
+    let (label, paths) = match spec.split_once('=') {
+        Some((l, p)) if !l.is_empty() && !l.contains('/') => (Some(l.to_string()), p),
+        _ => (None, spec),
     };
-    let file = if path.is_dir() { path.join("frames.jsonl") } else { path.clone() };
-    if !file.is_file() {
-        bail!("--run {spec}: no {} (expected a run folder holding frames.jsonl, or the file)", file.display());
+    let paths: Vec<PathBuf> = paths.split(',').map(PathBuf::from).collect();
+    if paths.len() > 1 && label.is_none() {
+        bail!("--run {spec}: a group of runs needs a label (--run LABEL=DIR,DIR,...)");
+    }
+    let mut files = Vec::with_capacity(paths.len());
+    for path in &paths {
+        if path.as_os_str().is_empty() {
+            bail!("--run {spec}: an empty folder name");
+        }
+        let file = if path.is_dir() { path.join("frames.jsonl") } else { path.clone() };
+        if !file.is_file() {
+            bail!("--run {spec}: no {} (expected a run folder holding frames.jsonl, or the file)", file.display());
+        }
+        if files.contains(&file) {
+            bail!("--run {spec}: {} is listed twice", file.display());
+        }
+        files.push(file);
     }
     let label = match label {
         Some(l) => l,
         None => {
+            let path = &paths[0];
             let dir = if path.is_dir() { path.as_path() } else { path.parent().unwrap_or(Path::new(".")) };
             let name = dir.canonicalize().ok().and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()));
             name.unwrap_or_else(|| spec.to_string())
         }
     };
-    Ok((label, file))
+    Ok((label, files))
+}
+
+/// A group's value of one statistic: the mean, then its runs' values (`137.2 (136.0, 138.4)`); a lone run's value.
+fn group_cell(mean: f64, members: impl Iterator<Item = f64>) -> String {
+    let each: Vec<String> = members.map(|v| format!("{v:.1}")).collect();
+    if each.len() > 1 { format!("{mean:.1} ({})", each.join(", ")) } else { format!("{mean:.1}") }
+}
+
+/// A value over a group's runs: one number where they agree, else `min-max`.
+fn span<T: PartialOrd + Copy>(values: impl Iterator<Item = T>, fmt: impl Fn(T) -> String) -> String {
+    let v: Vec<T> = values.collect();
+    let (lo, hi) = v.iter().fold((v[0], v[0]), |(l, h), &x| (if x < l { x } else { l }, if x > h { x } else { h }));
+    if lo == hi { fmt(lo) } else { format!("{}-{}", fmt(lo), fmt(hi)) }
 }
 
 /// `+12.3` / `-4.5`: signed, one decimal.
@@ -122,19 +170,31 @@ fn markdown(r: &CompareReport) -> String {
         r.bootstrap.seed,
         100.0 * r.recall
     ));
-    md.push_str("| run | matched | score threshold | L2 1 s (cm) | L2 3 s (cm) | coll. 0-1 s (per mille) | coll. 0-3 s (per mille) |\n");
-    md.push_str("|---|---|---|---|---|---|---|\n");
+    if r.runs.iter().any(|g| g.members.len() > 1) {
+        md.push_str(
+            "A label with several runs (one forecaster trained with several seeds) is a group: its value is the mean \
+             of its runs' (each listed in brackets), L2 is over the actors every run matched, and each resample also \
+             draws each group's runs with replacement, so an interval holds the seed-to-seed spread as well as the \
+             frames'. With n runs a group the seed part is too narrow by the factor sqrt((n - 1) / n) (0.71 for two, \
+             0.82 for three): read a separated cell of a two-seed group as a lead, not a verdict.\n\n",
+        );
+    }
+    md.push_str("| run | runs | matched | score threshold | L2 1 s (cm) | L2 3 s (cm) | coll. 0-1 s (per mille) | coll. 0-3 s (per mille) |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|\n");
     for run in &r.runs {
+        let m = &run.members;
         md.push_str(&format!(
-            "| {} | {} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} |\n",
+            "| {} | {} | {} | {} |",
             run.label,
-            run.num_matched,
-            run.score_threshold,
-            run.l2_cm_1s,
-            run.l2_cm_3s,
-            run.collision_permille_1s,
-            run.collision_permille_3s
+            m.len(),
+            span(m.iter().map(|x| x.num_matched), |v| v.to_string()),
+            span(m.iter().map(|x| x.score_threshold), |v| format!("{v:.3}"))
         ));
+        for (k, mean) in run.values().into_iter().enumerate() {
+            let each = m.iter().map(|x| [x.l2_cm_1s, x.l2_cm_3s, x.collision_permille_1s, x.collision_permille_3s][k]);
+            md.push_str(&format!(" {} |", group_cell(mean, each)));
+        }
+        md.push('\n');
     }
     md.push_str("\n| A - B | paired actors (3 s) |");
     for s in Statistic::ALL {
@@ -142,7 +202,9 @@ fn markdown(r: &CompareReport) -> String {
     }
     md.push_str("\n|---|---|---|---|---|---|\n");
     for p in &r.comparisons {
-        let pairs = p.statistics.iter().find(|c| c.statistic == Statistic::L2Cm3s).map_or(0, |c| c.items_a);
+        // items_a sums over A's runs, which all have the same paired actors.
+        let runs_a = r.runs.iter().find(|g| g.label == p.a).map_or(1, |g| g.members.len());
+        let pairs = p.statistics.iter().find(|c| c.statistic == Statistic::L2Cm3s).map_or(0, |c| c.items_a / runs_a);
         md.push_str(&format!("| {} - {} | {} |", p.a, p.b, pairs));
         for c in &p.statistics {
             let cell = format!("{} [{}, {}] {:.2}", signed(c.diff), signed(c.ci95[0]), signed(c.ci95[1]), c.p_a_lower);
@@ -186,7 +248,7 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     if a.block_frames == 0 || a.resamples == 0 {
         bail!("--block-frames and --resamples must be at least 1");
     }
-    let specs: Vec<(String, PathBuf)> = a.runs.iter().map(|s| parse_run(s)).collect::<Result<_>>()?;
+    let specs: Vec<(String, Vec<PathBuf>)> = a.runs.iter().map(|s| parse_run(s)).collect::<Result<_>>()?;
     if specs.len() < 2 {
         bail!("compare needs at least two --run, got {}", specs.len());
     }
@@ -201,10 +263,11 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
         })?,
         None => 0,
     };
-    eprintln!("reading {} runs ...", specs.len());
-    let items: Vec<RunItems> = specs
+    let files: Vec<(&str, &PathBuf)> = specs.iter().flat_map(|(l, fs)| fs.iter().map(move |f| (l.as_str(), f))).collect();
+    eprintln!("reading {} runs ...", files.len());
+    let flat: Vec<RunItems> = files
         .par_iter()
-        .map(|(label, file)| -> Result<RunItems> {
+        .map(|&(label, file)| -> Result<RunItems> {
             let frames = read_frames(file)?;
             if frames.is_empty() {
                 bail!("{}: no frames", file.display());
@@ -214,6 +277,8 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
             Ok(items)
         })
         .collect::<Result<_>>()?;
+    let mut flat = flat.into_iter();
+    let items: Vec<Vec<RunItems>> = specs.iter().map(|(_, fs)| flat.by_ref().take(fs.len()).collect()).collect();
     let cfg = BootstrapConfig { block_frames: a.block_frames, resamples: a.resamples, seed: a.seed };
     let mut pairs: Vec<(usize, usize)> = (0..specs.len()).filter(|&j| j != reference).map(|j| (reference, j)).collect();
     if a.all_pairs {
@@ -228,7 +293,7 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     let comparisons = pairs
         .par_iter()
         .map(|&(i, j)| -> Result<PairRow> {
-            let statistics = compare(&items[i], &items[j], &cfg)
+            let statistics = compare_groups(&items[i], &items[j], &cfg)
                 .with_context(|| format!("comparing `{}` with `{}`", specs[i].0, specs[j].0))?;
             Ok(PairRow { a: specs[i].0.clone(), b: specs[j].0.clone(), statistics })
         })
@@ -236,22 +301,36 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     let runs = specs
         .iter()
         .zip(&items)
-        .map(|((label, file), it)| {
-            let v = it.values();
+        .map(|((label, files), group)| {
+            let members: Vec<MemberRow> = files
+                .iter()
+                .zip(group)
+                .map(|(file, it)| {
+                    let v = it.values();
+                    MemberRow {
+                        frames_jsonl: file.clone(),
+                        score_threshold: it.score_threshold,
+                        achieved_recall: it.achieved_recall,
+                        num_matched: it.num_matched(),
+                        l2_cm_1s: v[0],
+                        l2_cm_3s: v[1],
+                        collision_permille_1s: v[2],
+                        collision_permille_3s: v[3],
+                    }
+                })
+                .collect();
+            let mean = |f: fn(&MemberRow) -> f64| members.iter().map(f).sum::<f64>() / members.len() as f64;
             RunRow {
                 label: label.clone(),
-                frames_jsonl: file.clone(),
-                score_threshold: it.score_threshold,
-                achieved_recall: it.achieved_recall,
-                num_matched: it.num_matched(),
-                l2_cm_1s: v[0],
-                l2_cm_3s: v[1],
-                collision_permille_1s: v[2],
-                collision_permille_3s: v[3],
+                l2_cm_1s: mean(|m| m.l2_cm_1s),
+                l2_cm_3s: mean(|m| m.l2_cm_3s),
+                collision_permille_1s: mean(|m| m.collision_permille_1s),
+                collision_permille_3s: mean(|m| m.collision_permille_3s),
+                members,
             }
         })
         .collect();
-    let frames = items[reference].frame_numbers();
+    let frames = items[reference][0].frame_numbers();
     let report = CompareReport {
         recall: a.recall,
         bootstrap: cfg,

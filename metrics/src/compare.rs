@@ -180,11 +180,12 @@ pub fn blocks(frame_numbers: &[u64], block_frames: usize) -> (Vec<usize>, usize)
 pub struct Comparison {
     /// What is compared.
     pub statistic: Statistic,
-    /// Items of A the statistic is over (paired actors for L2, A's trajectories for collisions).
+    /// Items of A the statistic is over (paired actors for L2, A's trajectories for collisions; summed over a
+    /// group's runs).
     pub items_a: usize,
     /// Items of B (equal to `items_a` for L2).
     pub items_b: usize,
-    /// A's value over all blocks.
+    /// A's value over all blocks (a group's: the mean of its runs').
     pub a: f64,
     /// B's value over all blocks.
     pub b: f64,
@@ -203,8 +204,8 @@ impl Comparison {
     }
 }
 
-/// Per block sums of one statistic: A's numerator and denominator, B's.
-type Sums = [f64; 4];
+/// Per block sums of one statistic of one run: numerator and denominator.
+type Sums = [f64; 2];
 
 fn ratio(num: f64, den: f64, scale: f64) -> f64 {
     if den == 0.0 { 0.0 } else { scale * num / den }
@@ -228,7 +229,30 @@ fn check_same_frames(a: &RunItems, b: &RunItems) -> Result<(), MetricsError> {
 
 /// A - B for every [`Statistic`], with its paired block bootstrap interval.
 pub fn compare(a: &RunItems, b: &RunItems, cfg: &BootstrapConfig) -> Result<Vec<Comparison>, MetricsError> {
-    check_same_frames(a, b)?;
+    compare_groups(std::slice::from_ref(a), std::slice::from_ref(b), cfg)
+}
+
+/// A - B for every [`Statistic`] between two groups of runs over the same frames, typically one forecaster
+/// trained with several seeds each: a group's value is the mean of its runs' values, and each resample draws,
+/// besides the blocks (the same for every run), each group's runs uniformly with replacement. The interval so
+/// holds both what the choice of frames and what the choice of training seed explain. L2 is over the pairs
+/// (frame, actor id) that every run of both groups matched; `items_a` and `items_b` sum over a group's runs.
+///
+/// With one run a group this is [`compare`] (no run draws are made). With few runs a group the seed part of the
+/// interval is too narrow: the bootstrap's spread of a mean of `n` values is that of `n` draws from their plug-in
+/// distribution, `(n - 1) / n` of the unbiased variance (1/2 for two seeds, 2/3 for three).
+pub fn compare_groups(a: &[RunItems], b: &[RunItems], cfg: &BootstrapConfig) -> Result<Vec<Comparison>, MetricsError> {
+    if a.is_empty() || b.is_empty() {
+        return Err(MetricsError::InvalidConfig {
+            field: "runs",
+            value: 0.0,
+            expected: "at least one run in each group",
+        });
+    }
+    let runs: Vec<&RunItems> = a.iter().chain(b).collect();
+    for r in &runs[1..] {
+        check_same_frames(runs[0], r)?;
+    }
     if cfg.block_frames == 0 || cfg.resamples == 0 {
         return Err(MetricsError::InvalidConfig {
             field: if cfg.block_frames == 0 { "block_frames" } else { "resamples" },
@@ -236,7 +260,8 @@ pub fn compare(a: &RunItems, b: &RunItems, cfg: &BootstrapConfig) -> Result<Vec<
             expected: "at least 1",
         });
     }
-    let (block_of, n_blocks) = blocks(&a.frames, cfg.block_frames);
+    let first = runs[0];
+    let (block_of, n_blocks) = blocks(&first.frames, cfg.block_frames);
     if n_blocks < 2 {
         return Err(MetricsError::InvalidConfig {
             field: "block_frames",
@@ -244,63 +269,84 @@ pub fn compare(a: &RunItems, b: &RunItems, cfg: &BootstrapConfig) -> Result<Vec<
             expected: "blocks short enough that the runs hold at least two",
         });
     }
-    let mut sums = vec![[[0.0f64; 4]; 4]; n_blocks];
+    let side = |r: usize| usize::from(r >= a.len());
+    // sums[block][statistic][run]
+    let mut sums = vec![vec![vec![[0.0f64; 2]; runs.len()]; 4]; n_blocks];
     let mut items = [[0usize; 2]; 4];
-    let b_pairs: HashMap<(usize, &str), [Option<f64>; 2]> =
-        b.pairs.iter().map(|&(f, actor, e)| ((f, b.actor_ids[f][actor].as_str()), e)).collect();
-    for &(f, actor, ea) in &a.pairs {
-        let Some(eb) = b_pairs.get(&(f, a.actor_ids[f][actor].as_str())) else { continue };
+    let others: Vec<HashMap<(usize, &str), [Option<f64>; 2]>> = runs[1..]
+        .iter()
+        .map(|r| r.pairs.iter().map(|&(f, actor, e)| ((f, r.actor_ids[f][actor].as_str()), e)).collect())
+        .collect();
+    let mut errors = vec![[None; 2]; runs.len()];
+    'pairs: for &(f, actor, e0) in &first.pairs {
+        errors[0] = e0;
+        for (k, m) in others.iter().enumerate() {
+            let Some(&e) = m.get(&(f, first.actor_ids[f][actor].as_str())) else { continue 'pairs };
+            errors[k + 1] = e;
+        }
         for h in 0..2 {
-            if let (Some(x), Some(y)) = (ea[h], eb[h]) {
-                let s: &mut Sums = &mut sums[block_of[f]][h];
-                s[0] += x;
-                s[1] += 1.0;
-                s[2] += y;
-                s[3] += 1.0;
-                items[h][0] += 1;
-                items[h][1] += 1;
+            if errors.iter().all(|e| e[h].is_some()) {
+                for (r, e) in errors.iter().enumerate() {
+                    let s: &mut Sums = &mut sums[block_of[f]][h][r];
+                    s[0] += e[h].unwrap_or_default();
+                    s[1] += 1.0;
+                    items[h][side(r)] += 1;
+                }
             }
         }
     }
-    for (f, (ca, cb)) in a.collisions.iter().zip(&b.collisions).enumerate() {
-        for (k, (na, nb)) in [(ca.colliding_1s, cb.colliding_1s), (ca.colliding_3s, cb.colliding_3s)].into_iter().enumerate() {
-            let s: &mut Sums = &mut sums[block_of[f]][2 + k];
-            s[0] += na as f64;
-            s[1] += ca.trajectories as f64;
-            s[2] += nb as f64;
-            s[3] += cb.trajectories as f64;
-            items[2 + k][0] += ca.trajectories;
-            items[2 + k][1] += cb.trajectories;
+    for (r, run) in runs.iter().enumerate() {
+        for (f, c) in run.collisions.iter().enumerate() {
+            for (k, n) in [c.colliding_1s, c.colliding_3s].into_iter().enumerate() {
+                let s: &mut Sums = &mut sums[block_of[f]][2 + k][r];
+                s[0] += n as f64;
+                s[1] += c.trajectories as f64;
+                items[2 + k][side(r)] += c.trajectories;
+            }
         }
     }
     let scale = |k: usize| if k < 2 { 1.0 } else { 1000.0 };
-    let value = |t: &Sums, k: usize| (ratio(t[0], t[1], scale(k)), ratio(t[2], t[3], scale(k)));
+    // The mean over the drawn runs (`picks` index into `runs`) of each run's value from its `total`.
+    let group_value = |total: &[Sums], picks: &[usize], k: usize| {
+        picks.iter().map(|&r| ratio(total[r][0], total[r][1], scale(k))).sum::<f64>() / picks.len() as f64
+    };
+    let all_a: Vec<usize> = (0..a.len()).collect();
+    let all_b: Vec<usize> = (a.len()..runs.len()).collect();
     let mut diffs = vec![Vec::with_capacity(cfg.resamples); 4];
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let (mut picks_a, mut picks_b) = (all_a.clone(), all_b.clone());
     for _ in 0..cfg.resamples {
-        let mut total = [[0.0f64; 4]; 4];
+        let mut total = vec![vec![[0.0f64; 2]; runs.len()]; 4];
         for _ in 0..n_blocks {
             let drawn = &sums[rng.random_range(0..n_blocks)];
             for (t, s) in total.iter_mut().zip(drawn) {
                 for (x, y) in t.iter_mut().zip(s) {
-                    *x += y;
+                    x[0] += y[0];
+                    x[1] += y[1];
+                }
+            }
+        }
+        for (picks, all) in [(&mut picks_a, &all_a), (&mut picks_b, &all_b)] {
+            if all.len() > 1 {
+                for p in picks.iter_mut() {
+                    *p = all[rng.random_range(0..all.len())];
                 }
             }
         }
         for (k, d) in diffs.iter_mut().enumerate() {
-            let (va, vb) = value(&total[k], k);
-            d.push(va - vb);
+            d.push(group_value(&total[k], &picks_a, k) - group_value(&total[k], &picks_b, k));
         }
     }
     let mut out = Vec::with_capacity(4);
     for (k, d) in diffs.iter_mut().enumerate() {
-        let mut total = [0.0f64; 4];
+        let mut total = vec![[0.0f64; 2]; runs.len()];
         for s in &sums {
             for (x, y) in total.iter_mut().zip(&s[k]) {
-                *x += y;
+                x[0] += y[0];
+                x[1] += y[1];
             }
         }
-        let (va, vb) = value(&total, k);
+        let (va, vb) = (group_value(&total, &all_a, k), group_value(&total, &all_b, k));
         d.sort_by(f64::total_cmp);
         let n = d.len();
         let lo = ((0.025 * n as f64).floor() as usize).min(n - 1);
@@ -413,6 +459,41 @@ mod tests {
         let other = compare(&a, &b, &BootstrapConfig { seed: 7, ..cfg }).unwrap();
         assert_eq!(first[1].diff, other[1].diff);
         assert_ne!(first[1].ci95, other[1].ci95);
+    }
+
+    #[test]
+    fn a_group_whose_seeds_disagree_carries_their_spread_into_the_interval() {
+        // A's two seeds are off by 0.2 and 0.6 m, B's two by 0.5 m, alike in every block: A's mean is 10 cm
+        // better and the frames explain nothing. Drawing A's seeds gives {0.2, 0.2} in a quarter of the
+        // resamples (A - B = -30 cm), {0.6, 0.6} in a quarter (+10 cm) and a mixed pair otherwise (-10 cm).
+        let items = |e: f64| run_items(&run(6, move |_, _| e), 0.8).unwrap();
+        let (a, b) = ([items(0.2), items(0.6)], [items(0.5), items(0.5)]);
+        let c = compare_groups(&a, &b, &BootstrapConfig::default()).unwrap();
+        let close = |x: f64, y: f64| (x - y).abs() < 1e-6;
+        for s in &c[..2] {
+            assert!(close(s.a, 40.0) && close(s.b, 50.0) && close(s.diff, -10.0), "{s:?}");
+            assert!(close(s.ci95[0], -30.0) && close(s.ci95[1], 10.0) && !s.separated(), "{s:?}");
+            assert!(s.p_a_lower > 0.7 && s.p_a_lower < 0.8, "{s:?}");
+        }
+        // One seed a side, the frames alone: no spread at all.
+        let one = compare(&a[0], &b[0], &BootstrapConfig::default()).unwrap();
+        assert!(close(one[1].ci95[0], -30.0) && close(one[1].ci95[1], -30.0), "{:?}", one[1]);
+        assert_eq!((c[1].items_a, c[1].items_b), (2 * 6 * 10, 2 * 6 * 10));
+    }
+
+    #[test]
+    fn group_l2_is_over_the_actors_every_run_matched_and_collisions_over_each_runs_own() {
+        let full = run(6, |_, _| 0.2);
+        let mut blind = full.clone();
+        for f in &mut blind[..40] {
+            f.detections.clear();
+        }
+        let (a, b) = (run_items(&full, 0.8).unwrap(), run_items(&blind, 0.8).unwrap());
+        let c = compare_groups(&[a.clone(), a], &[b], &BootstrapConfig::default()).unwrap();
+        // Window 0 is dropped from L2 (B found nobody there); 10 frames a window have a truth 3 s later.
+        assert_eq!((c[1].items_a, c[1].items_b), (2 * 5 * 10, 5 * 10));
+        assert_eq!((c[3].items_a, c[3].items_b), (2 * 240, 200));
+        assert!(compare_groups(&[], &[run_items(&full, 0.8).unwrap()], &BootstrapConfig::default()).is_err());
     }
 
     #[test]
