@@ -99,6 +99,15 @@ fn a_group_of_seeds_is_compared_by_its_mean_with_its_spread_in_the_interval() {
     // The same seed alone is separated from `other`: its interval is the frames' only.
     let alone = ok(harness(&["compare", "--run", &s0, "--run", &other]), "compare one seed");
     assert!(String::from_utf8_lossy(&alone.stdout).contains("**-30.0 ["));
+    // Two seeds of `other` too, each 10 cm worse than `model` under the same seed: paired, that is separated.
+    let o0 = write_run(&dir, "o0", &frames_jsonl(6, |_| 0.2));
+    let o1 = write_run(&dir, "o1", &frames_jsonl(6, |_| 0.6));
+    let others = format!("other={o0},{o1}");
+    let paired = ok(harness(&["compare", "--run", &group, "--run", &others, "--paired-seeds"]), "compare --paired-seeds");
+    let stdout = String::from_utf8_lossy(&paired.stdout);
+    assert!(stdout.contains("| model - other (seeds paired) |") && stdout.contains("**-10.0 [-10.0, -10.0]"), "{stdout}");
+    let unpaired = ok(harness(&["compare", "--run", &group, "--run", &others]), "compare two groups");
+    assert!(!String::from_utf8_lossy(&unpaired.stdout).contains("**-10.0"));
     for (args, want) in [
         (["compare", "--run", &format!("{s0},{s1}"), "--run", &other], "a group of runs needs a label"),
         (["compare", "--run", &format!("model={s0},{s0}"), "--run", &other], "is listed twice"),

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use metrics::{BootstrapConfig, Comparison, RunItems, Statistic, blocks, compare_groups, run_items};
+use metrics::{BootstrapConfig, Comparison, RunDraws, RunItems, Statistic, blocks, compare_groups, run_items};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -30,6 +30,11 @@ pub struct CompareArgs {
     /// The label of the run the others are compared against (A in A - B); default the first.
     #[arg(long)]
     reference: Option<String>,
+    /// The k-th run of every group was trained with the same seed (`train --seed`: the same sample order and
+    /// augmentations) as the k-th run of every other group: two groups of one size are then drawn together, so
+    /// what a seed did to both cancels. Groups of other sizes are still drawn independently (the table says which).
+    #[arg(long)]
+    paired_seeds: bool,
     /// Compare every pair of runs, not only the reference against each other run.
     #[arg(long)]
     all_pairs: bool,
@@ -86,6 +91,8 @@ impl RunRow {
 struct PairRow {
     a: String,
     b: String,
+    /// How the two groups' runs were drawn.
+    runs_drawn: RunDraws,
     statistics: Vec<Comparison>,
 }
 
@@ -176,7 +183,8 @@ fn markdown(r: &CompareReport) -> String {
              of its runs' (each listed in brackets), L2 is over the actors every run matched, and each resample also \
              draws each group's runs with replacement, so an interval holds the seed-to-seed spread as well as the \
              frames'. With n runs a group the seed part is too narrow by the factor sqrt((n - 1) / n) (0.71 for two, \
-             0.82 for three): read a separated cell of a two-seed group as a lead, not a verdict.\n\n",
+             0.82 for three): read a separated cell of a two-seed group as a lead, not a verdict. With \
+             --paired-seeds two groups of one size draw their k-th runs together (they share a training seed).\n\n",
         );
     }
     md.push_str("| run | runs | matched | score threshold | L2 1 s (cm) | L2 3 s (cm) | coll. 0-1 s (per mille) | coll. 0-3 s (per mille) |\n");
@@ -205,7 +213,8 @@ fn markdown(r: &CompareReport) -> String {
         // items_a sums over A's runs, which all have the same paired actors.
         let runs_a = r.runs.iter().find(|g| g.label == p.a).map_or(1, |g| g.members.len());
         let pairs = p.statistics.iter().find(|c| c.statistic == Statistic::L2Cm3s).map_or(0, |c| c.items_a / runs_a);
-        md.push_str(&format!("| {} - {} | {} |", p.a, p.b, pairs));
+        let paired = if p.runs_drawn == RunDraws::Paired && runs_a > 1 { " (seeds paired)" } else { "" };
+        md.push_str(&format!("| {} - {}{} | {} |", p.a, p.b, paired, pairs));
         for c in &p.statistics {
             let cell = format!("{} [{}, {}] {:.2}", signed(c.diff), signed(c.ci95[0]), signed(c.ci95[1]), c.p_a_lower);
             if c.separated() {
@@ -293,9 +302,11 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     let comparisons = pairs
         .par_iter()
         .map(|&(i, j)| -> Result<PairRow> {
-            let statistics = compare_groups(&items[i], &items[j], &cfg)
+            let paired = a.paired_seeds && items[i].len() == items[j].len();
+            let draws = if paired { RunDraws::Paired } else { RunDraws::Independent };
+            let statistics = compare_groups(&items[i], &items[j], draws, &cfg)
                 .with_context(|| format!("comparing `{}` with `{}`", specs[i].0, specs[j].0))?;
-            Ok(PairRow { a: specs[i].0.clone(), b: specs[j].0.clone(), statistics })
+            Ok(PairRow { a: specs[i].0.clone(), b: specs[j].0.clone(), runs_drawn: draws, statistics })
         })
         .collect::<Result<Vec<_>>>()?;
     let runs = specs

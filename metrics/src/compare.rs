@@ -229,7 +229,19 @@ fn check_same_frames(a: &RunItems, b: &RunItems) -> Result<(), MetricsError> {
 
 /// A - B for every [`Statistic`], with its paired block bootstrap interval.
 pub fn compare(a: &RunItems, b: &RunItems, cfg: &BootstrapConfig) -> Result<Vec<Comparison>, MetricsError> {
-    compare_groups(std::slice::from_ref(a), std::slice::from_ref(b), cfg)
+    compare_groups(std::slice::from_ref(a), std::slice::from_ref(b), RunDraws::Independent, cfg)
+}
+
+/// How [`compare_groups`] draws the runs of its two groups.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunDraws {
+    /// Each group's runs on their own: the groups' seeds have nothing in common.
+    Independent,
+    /// The k-th run of A and the k-th run of B were trained with the same seed (the same sample order and
+    /// augmentations), so they share whatever that seed's data did to both: the same indices are drawn for both
+    /// groups, and what the seed did to both cancels from A - B. Needs groups of one size.
+    Paired,
 }
 
 /// A - B for every [`Statistic`] between two groups of runs over the same frames, typically one forecaster
@@ -238,15 +250,28 @@ pub fn compare(a: &RunItems, b: &RunItems, cfg: &BootstrapConfig) -> Result<Vec<
 /// holds both what the choice of frames and what the choice of training seed explain. L2 is over the pairs
 /// (frame, actor id) that every run of both groups matched; `items_a` and `items_b` sum over a group's runs.
 ///
-/// With one run a group this is [`compare`] (no run draws are made). With few runs a group the seed part of the
+/// With one run a group this is [`compare`] (no run draws are made). With [`RunDraws::Paired`] the k-th runs of the
+/// two groups are drawn together. With few runs a group the seed part of the
 /// interval is too narrow: the bootstrap's spread of a mean of `n` values is that of `n` draws from their plug-in
 /// distribution, `(n - 1) / n` of the unbiased variance (1/2 for two seeds, 2/3 for three).
-pub fn compare_groups(a: &[RunItems], b: &[RunItems], cfg: &BootstrapConfig) -> Result<Vec<Comparison>, MetricsError> {
+pub fn compare_groups(
+    a: &[RunItems],
+    b: &[RunItems],
+    draws: RunDraws,
+    cfg: &BootstrapConfig,
+) -> Result<Vec<Comparison>, MetricsError> {
     if a.is_empty() || b.is_empty() {
         return Err(MetricsError::InvalidConfig {
             field: "runs",
             value: 0.0,
             expected: "at least one run in each group",
+        });
+    }
+    if draws == RunDraws::Paired && a.len() != b.len() {
+        return Err(MetricsError::InvalidConfig {
+            field: "runs",
+            value: b.len() as f64,
+            expected: "as many runs in B as in A, to pair them",
         });
     }
     let runs: Vec<&RunItems> = a.iter().chain(b).collect();
@@ -326,12 +351,23 @@ pub fn compare_groups(a: &[RunItems], b: &[RunItems], cfg: &BootstrapConfig) -> 
                 }
             }
         }
-        for (picks, all) in [(&mut picks_a, &all_a), (&mut picks_b, &all_b)] {
-            if all.len() > 1 {
-                for p in picks.iter_mut() {
-                    *p = all[rng.random_range(0..all.len())];
+        match draws {
+            RunDraws::Independent => {
+                for (picks, all) in [(&mut picks_a, &all_a), (&mut picks_b, &all_b)] {
+                    if all.len() > 1 {
+                        for p in picks.iter_mut() {
+                            *p = all[rng.random_range(0..all.len())];
+                        }
+                    }
                 }
             }
+            RunDraws::Paired if a.len() > 1 => {
+                for (pa, pb) in picks_a.iter_mut().zip(picks_b.iter_mut()) {
+                    let k = rng.random_range(0..a.len());
+                    (*pa, *pb) = (all_a[k], all_b[k]);
+                }
+            }
+            RunDraws::Paired => {}
         }
         for (k, d) in diffs.iter_mut().enumerate() {
             d.push(group_value(&total[k], &picks_a, k) - group_value(&total[k], &picks_b, k));
@@ -468,7 +504,7 @@ mod tests {
         // resamples (A - B = -30 cm), {0.6, 0.6} in a quarter (+10 cm) and a mixed pair otherwise (-10 cm).
         let items = |e: f64| run_items(&run(6, move |_, _| e), 0.8).unwrap();
         let (a, b) = ([items(0.2), items(0.6)], [items(0.5), items(0.5)]);
-        let c = compare_groups(&a, &b, &BootstrapConfig::default()).unwrap();
+        let c = compare_groups(&a, &b, RunDraws::Independent, &BootstrapConfig::default()).unwrap();
         let close = |x: f64, y: f64| (x - y).abs() < 1e-6;
         for s in &c[..2] {
             assert!(close(s.a, 40.0) && close(s.b, 50.0) && close(s.diff, -10.0), "{s:?}");
@@ -482,6 +518,21 @@ mod tests {
     }
 
     #[test]
+    fn paired_seeds_cancel_what_a_seed_did_to_both_groups() {
+        // Seed 0 gives 0.2 m (A) and 0.3 m (B), seed 1 0.6 and 0.7: B is 10 cm worse under either seed. Drawn
+        // together, every resample says -10 cm; drawn independently, the seeds' 40 cm spread hides it.
+        let items = |e: f64| run_items(&run(6, move |_, _| e), 0.8).unwrap();
+        let (a, b) = ([items(0.2), items(0.6)], [items(0.3), items(0.7)]);
+        let close = |x: f64, y: f64| (x - y).abs() < 1e-6;
+        let paired = compare_groups(&a, &b, RunDraws::Paired, &BootstrapConfig::default()).unwrap();
+        assert!(close(paired[1].ci95[0], -10.0) && close(paired[1].ci95[1], -10.0), "{:?}", paired[1]);
+        let independent = compare_groups(&a, &b, RunDraws::Independent, &BootstrapConfig::default()).unwrap();
+        assert!(close(independent[1].diff, -10.0) && !independent[1].separated(), "{:?}", independent[1]);
+        let e = compare_groups(&a, &b[..1], RunDraws::Paired, &BootstrapConfig::default()).unwrap_err();
+        assert!(e.to_string().contains("to pair them"), "{e}");
+    }
+
+    #[test]
     fn group_l2_is_over_the_actors_every_run_matched_and_collisions_over_each_runs_own() {
         let full = run(6, |_, _| 0.2);
         let mut blind = full.clone();
@@ -489,11 +540,11 @@ mod tests {
             f.detections.clear();
         }
         let (a, b) = (run_items(&full, 0.8).unwrap(), run_items(&blind, 0.8).unwrap());
-        let c = compare_groups(&[a.clone(), a], &[b], &BootstrapConfig::default()).unwrap();
+        let c = compare_groups(&[a.clone(), a], &[b], RunDraws::Independent, &BootstrapConfig::default()).unwrap();
         // Window 0 is dropped from L2 (B found nobody there); 10 frames a window have a truth 3 s later.
         assert_eq!((c[1].items_a, c[1].items_b), (2 * 5 * 10, 5 * 10));
         assert_eq!((c[3].items_a, c[3].items_b), (2 * 240, 200));
-        assert!(compare_groups(&[], &[run_items(&full, 0.8).unwrap()], &BootstrapConfig::default()).is_err());
+        assert!(compare_groups(&[], &[run_items(&full, 0.8).unwrap()], RunDraws::Independent, &BootstrapConfig::default()).is_err());
     }
 
     #[test]
