@@ -180,7 +180,7 @@ fn markdown(r: &CompareReport) -> String {
     if r.runs.iter().any(|g| g.members.len() > 1) {
         md.push_str(
             "A label with several runs (one forecaster trained with several seeds) is a group: its value is the mean \
-             of its runs' (each listed in brackets), L2 is over the actors every run matched, and each resample also \
+             of its runs' (each listed in parentheses), L2 is over the actors every run matched, and each resample also \
              draws each group's runs with replacement, so an interval holds the seed-to-seed spread as well as the \
              frames'. With n runs a group the seed part is too narrow by the factor sqrt((n - 1) / n) (0.71 for two, \
              0.82 for three): read a separated cell of a two-seed group as a lead, not a verdict. With \

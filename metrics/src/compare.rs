@@ -250,10 +250,10 @@ pub enum RunDraws {
 /// holds both what the choice of frames and what the choice of training seed explain. L2 is over the pairs
 /// (frame, actor id) that every run of both groups matched; `items_a` and `items_b` sum over a group's runs.
 ///
-/// With one run a group this is [`compare`] (no run draws are made). With [`RunDraws::Paired`] the k-th runs of the
-/// two groups are drawn together. With few runs a group the seed part of the
-/// interval is too narrow: the bootstrap's spread of a mean of `n` values is that of `n` draws from their plug-in
-/// distribution, `(n - 1) / n` of the unbiased variance (1/2 for two seeds, 2/3 for three).
+/// With one run a group this is [`compare`] (no run draws are made). With [`RunDraws::Paired`] the k-th runs of
+/// the two groups are drawn together. With few runs a group the seed part of the interval is too narrow: the
+/// bootstrap's spread of a mean of `n` values is that of `n` draws from their plug-in distribution, `(n - 1) / n`
+/// of the unbiased variance (1/2 for two seeds, 2/3 for three).
 pub fn compare_groups(
     a: &[RunItems],
     b: &[RunItems],
@@ -340,8 +340,9 @@ pub fn compare_groups(
     let mut diffs = vec![Vec::with_capacity(cfg.resamples); 4];
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let (mut picks_a, mut picks_b) = (all_a.clone(), all_b.clone());
+    let mut total = vec![vec![[0.0f64; 2]; runs.len()]; 4];
     for _ in 0..cfg.resamples {
-        let mut total = vec![vec![[0.0f64; 2]; runs.len()]; 4];
+        total.iter_mut().flatten().for_each(|x| *x = [0.0; 2]);
         for _ in 0..n_blocks {
             let drawn = &sums[rng.random_range(0..n_blocks)];
             for (t, s) in total.iter_mut().zip(drawn) {
