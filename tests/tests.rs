@@ -12,6 +12,7 @@ mod eval;
 mod generate;
 mod scenario;
 mod scenarios;
+mod seeds;
 mod sumo_fcd;
 mod sweep;
 mod tracking;

@@ -1,0 +1,34 @@
+# The Table III seed array (deploy/seeds/run_task.sh) as a Kubernetes Indexed Job: 6 variants x 20 training seeds =
+# 120 completions, pod K = variant K % 6 with seed K / 6, about 25 min each on 2 cores. Data, runs and validations
+# go to one shared ReadWriteMany volume; the first pod generates the data under a lock (45 GB), the others wait.
+# A restarted pod resumes from its last snapshot. Afterwards, in any pod with the volume:
+#   WORK=/work/seeds deploy/seeds/compare.sh /work/table3_seeds_array
+# The image is any build of this repository with `cargo build` done and the venv created (`harness setup`).
+apiVersion: batch/v1
+kind: Job
+metadata:
+  name: interplay-table3-seeds
+spec:
+  completionMode: Indexed
+  completions: 120
+  parallelism: 24
+  backoffLimit: 240
+  template:
+    spec:
+      restartPolicy: OnFailure
+      containers:
+        - name: seed
+          image: interplay:latest
+          workingDir: /interplay
+          command: ["/bin/sh", "-c"]
+          args:
+            - SEEDS=20 DATA=/work/data WORK=/work/seeds deploy/seeds/run_task.sh "${JOB_COMPLETION_INDEX}"
+          resources:
+            requests: {cpu: "2", memory: 4Gi}
+            limits: {memory: 8Gi}
+          volumeMounts:
+            - {name: work, mountPath: /work}
+      volumes:
+        - name: work
+          persistentVolumeClaim:
+            claimName: interplay-work

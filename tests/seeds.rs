@@ -1,0 +1,152 @@
+//! `deploy/seeds/`, the seed array of the Table III second stages that Slurm and Kubernetes run: the task index
+//! maps to every (variant, seed) once, seed-major; bad indices are refused in words; a task trains, snapshots,
+//! averages and validates (the tiny preset on a real SUMO set), a second run of a finished task changes nothing,
+//! the seed reaches the model, and `compare.sh` groups the seeds every variant finished, the others named.
+
+use std::collections::BTreeSet;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use crate::util::{harness, ok, repo, scratch};
+
+fn script(name: &str) -> PathBuf {
+    repo().join("deploy").join("seeds").join(name)
+}
+
+fn bash(script_name: &str, args: &[&str], env: &[(&str, String)]) -> Output {
+    let mut cmd = Command::new("bash");
+    cmd.arg(script(script_name)).args(args).current_dir(repo());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().expect("start bash")
+}
+
+#[test]
+fn task_indices_cover_every_variant_and_seed_once() {
+    let env = [("VARIANTS", "a b c".to_string()), ("SEEDS", "4".to_string()), ("FIRST_SEED", "5".to_string())];
+    let mut seen = BTreeSet::new();
+    for k in 0..12 {
+        let out = ok(bash("run_task.sh", &["--print", &k.to_string()], &env), "run_task.sh --print");
+        let line = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        let (v, s) = line.split_once(' ').expect("VARIANT SEED");
+        let s: u32 = s.parse().expect("a seed");
+        assert_eq!(s, 5 + k / 3, "task {k}: seed-major order");
+        seen.insert((v.to_string(), s));
+    }
+    let want: BTreeSet<_> = ["a", "b", "c"].iter().flat_map(|v| (5..9).map(move |s| (v.to_string(), s))).collect();
+    assert_eq!(seen, want);
+    for (args, phrase) in [
+        (vec!["--print", "12"], "there are 12 tasks (3 variants x 4 seeds), 0 to 11"),
+        (vec!["--print", "-1"], "not a non-negative integer"),
+        (vec!["x"], "not a non-negative integer"),
+        (vec![], "usage"),
+    ] {
+        let out = bash("run_task.sh", &args, &env);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(phrase), "{args:?}: {err}");
+    }
+    let out = bash("run_task.sh", &["--print", "0"], &[("SEEDS", "0".to_string())]);
+    assert!(out.status.code() == Some(2) && String::from_utf8_lossy(&out.stderr).contains("SEEDS='0'"), "{out:?}");
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).expect("JSON")
+}
+
+#[test]
+fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
+    let dir = scratch("seeds_array");
+    let set = dir.join("set");
+    // dense_grid's ego meets traffic after about 10 s: frames 106-115 have labelled actors.
+    ok(harness(&["generate", "--scenario", "dense_grid", "--seeds", "11", "--frames", "116", "--out", set.to_str().expect("utf-8")]), "generate");
+    let labelled: Vec<String> = (100..116)
+        .map(|f| format!("dense_grid_s0011_{f:06}"))
+        .filter(|id| fs::metadata(set.join("labels").join(format!("{id}.txt"))).map(|m| m.len() > 0).unwrap_or(false))
+        .take(2)
+        .collect();
+    assert_eq!(labelled.len(), 2, "frames 100-115 of dense_grid seed 11 have labelled actors");
+    let only = dir.join("only.txt");
+    fs::write(&only, labelled.join("\n")).expect("write ids");
+    let work = dir.join("work");
+    let (set_s, only_s) = (set.display().to_string(), only.display().to_string());
+    let env = [
+        ("HARNESS", env!("CARGO_BIN_EXE_harness").to_string()),
+        ("WORK", work.display().to_string()),
+        ("VARIANTS", "mlp spagnn".to_string()),
+        ("SEEDS", "2".to_string()),
+        ("PRESET", "tiny".to_string()),
+        ("ITERATIONS", "6".to_string()),
+        ("SNAP_FROM", "4".to_string()),
+        ("SNAP_EVERY", "1".to_string()),
+        ("SCHEDULE", "2,4".to_string()),
+        ("BACKBONE", String::new()),
+        ("TRAIN_DATA", format!("--data {set_s} --only {only_s}")),
+        ("TRAIN_ARGS", "--batch-size 1".to_string()),
+        ("VAL_DATA", set_s.clone()),
+        ("VAL_ARGS", format!("--val-ids {only_s}")),
+    ];
+    for k in 0..4 {
+        ok(bash("run_task.sh", &[&k.to_string()], &env), &format!("task {k}"));
+    }
+    for (s, v) in [(0, "mlp"), (0, "spagnn"), (1, "mlp"), (1, "spagnn")] {
+        let val = work.join(format!("val/s{s}/{v}"));
+        for f in ["frames.jsonl", "metrics.json"] {
+            assert!(val.join(f).is_file(), "{}: no {f}", val.display());
+        }
+        let state = read_json(&work.join(format!("models/s{s}/{v}/state.json")));
+        assert_eq!(state["iteration"].as_u64(), Some(6), "{state}");
+        let commands = state["command"].as_str().expect("command");
+        let average = commands.lines().find(|l| l.starts_with("harness average")).expect("the mean's command");
+        assert_eq!(average.matches("--checkpoint").count(), 3, "snapshots 4, 5, 6: {average}");
+        assert!(commands.contains(&format!("--seed {s}")) && commands.contains(&format!("--variant {v}")), "{commands}");
+        assert!(!work.join(format!("snapshots/s{s}/{v}")).exists(), "snapshots kept after the validation");
+        assert!(!work.join(format!("val/s{s}/{v}.tmp")).exists() && !work.join(format!("models/s{s}/{v}.tmp")).exists());
+    }
+    let sha = |s: u32| read_json(&work.join(format!("models/s{s}/mlp/state.json")))["model_sha256"].clone();
+    assert_ne!(sha(0), sha(1), "seeds 0 and 1 trained the same weights");
+    // A finished task run again trains nothing and leaves its files as they were.
+    let before = fs::read(work.join("val/s1/spagnn/frames.jsonl")).expect("frames");
+    let again = ok(bash("run_task.sh", &["3"], &env), "task 3 again");
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(!err.contains("train:") && !err.contains("average:"), "{err}");
+    assert_eq!(fs::read(work.join("val/s1/spagnn/frames.jsonl")).expect("frames"), before);
+    // Its mean and validation lost, with the snapshots gone and the run past them: refused in words, not retrained
+    // from a later state. Redone from nothing: the same weights and frames, byte for byte.
+    let mlp0 = fs::read(work.join("val/s0/mlp/frames.jsonl")).expect("frames");
+    let sha0 = sha(0);
+    for d in ["val/s0/mlp", "models/s0/mlp"] {
+        fs::remove_dir_all(work.join(d)).expect("rm");
+    }
+    let out = bash("run_task.sh", &["0"], &env);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(2) && err.contains("is at iteration 6, past the missing snapshot 4"), "{err}");
+    fs::remove_dir_all(work.join("runs/s0/mlp")).expect("rm");
+    ok(bash("run_task.sh", &["0"], &env), "task 0 redone");
+    assert_eq!(sha(0), sha0, "the redone task's mean has other weights");
+    assert_eq!(fs::read(work.join("val/s0/mlp/frames.jsonl")).expect("frames"), mlp0, "the redone task's frames differ");
+
+    // Both seeds of both variants, the seeds paired.
+    let out = dir.join("compare");
+    let c = ok(bash("compare.sh", &[out.to_str().expect("utf-8"), "--block-frames", "1"], &env), "compare.sh");
+    assert!(String::from_utf8_lossy(&c.stderr).contains("2 seeds: s0 s1"), "{}", String::from_utf8_lossy(&c.stderr));
+    let report = read_json(&out.join("compare.json"));
+    let runs = report["runs"].as_array().expect("runs");
+    let labels: Vec<_> = runs.iter().map(|r| r["label"].as_str().expect("label")).collect();
+    assert_eq!(labels, ["MLP", "SpAGNN"]);
+    for r in runs {
+        let members: Vec<_> = r["members"].as_array().expect("members").iter().map(|m| m["frames_jsonl"].as_str().expect("path").to_string()).collect();
+        let v = if r["label"] == "MLP" { "mlp" } else { "spagnn" };
+        assert!(members.len() == 2 && members[0].ends_with(&format!("s0/{v}/frames.jsonl")) && members[1].ends_with(&format!("s1/{v}/frames.jsonl")), "{members:?}");
+    }
+    assert_eq!(report["comparisons"][0]["runs_drawn"], "paired", "{}", report["comparisons"][0]);
+    // A seed one variant has not finished is left out, and said.
+    fs::remove_dir_all(work.join("val/s1/spagnn")).expect("rm");
+    let c = ok(bash("compare.sh", &[dir.join("compare1").to_str().expect("utf-8"), "--block-frames", "1"], &env), "compare.sh with a seed missing");
+    let err = String::from_utf8_lossy(&c.stderr);
+    assert!(err.contains("left out, not finished by every variant: s1") && err.contains("1 seeds: s0"), "{err}");
+    let report = read_json(&dir.join("compare1").join("compare.json"));
+    assert!(report["runs"].as_array().expect("runs").iter().all(|r| r["members"].as_array().map(Vec::len) == Some(1)), "{}", report["runs"]);
+}
