@@ -1,6 +1,6 @@
 # The Table III seed array (deploy/seeds/run_task.sh) as a Kubernetes Indexed Job: 6 variants x 20 training seeds =
-# 120 completions, pod K = variant K % 6 with seed K / 6, about 25 min each on 2 cores. Data, runs and validations
-# go to one shared ReadWriteMany volume; the first pod generates the data under a lock (45 GB), the others wait.
+# 120 completions, pod K = variant K % 6 with seed K / 6, about 28 min each on 2 cores. Data, runs and validations
+# go to one shared ReadWriteMany volume; the first pod generates the data under a lock (52 GB), the others wait.
 # A restarted pod resumes from its last snapshot. Afterwards, in any pod with the volume:
 #   WORK=/work/seeds deploy/seeds/compare.sh /work/table3_seeds_array
 # The image is any build of this repository with `cargo build` done and the venv created (`harness setup`).

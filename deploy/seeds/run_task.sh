@@ -2,7 +2,7 @@
 # One task of a seed array of the Table III second stages (models/README.md, "Two training seeds"): task K trains
 # variant K % V with `train --seed FIRST_SEED + K / V` (V variants; seed-major, so the first V tasks finish a whole
 # seed), on the shipped backbone frozen, snapshots every SNAP_EVERY iterations from SNAP_FROM to ITERATIONS,
-# averages them (`harness average`) and validates the mean. Every step resumes: a finished snapshot, mean or
+# averages them (`harness average`) and validates the mean on seeds 2 and 3 (12 scenes). Every step resumes: a finished snapshot, mean or
 # validation is skipped, a half-trained run continues with `--resume`, and a validation lands by rename, so a
 # retried or preempted task (Slurm --requeue, a Kubernetes pod restart) redoes only what is missing.
 #
@@ -15,7 +15,7 @@
 #   VARIANTS="spagnn mlp mlp_rroi gnn gnn_global_boxes gnn_relative_boxes"  SEEDS=20  FIRST_SEED=0
 #   ITERATIONS=12000 SNAP_FROM=8000 SNAP_EVERY=250 SCHEDULE=1000,2000 PRESET=cpu BACKBONE=models/spagnn_cpu
 #   TRAIN_DATA="--data $DATA/sumo64_ul --extra-data ..." TRAIN_ARGS="--turn-deg 45 --turn-fraction 0.5"
-#   VAL_DATA=$DATA/sumo64_s2 VAL_ARGS="--val-frames 3600"
+#   VAL_DATA=$DATA/sumo64_val23 VAL_ARGS="--val-frames 7200"
 # BACKBONE="" trains the whole model from scratch instead of a second stage on a frozen backbone.
 set -euo pipefail
 die() { echo "run_task.sh: $*" >&2; exit 2; }
@@ -52,10 +52,10 @@ if [ -z "${TRAIN_DATA:-}" ]; then
     flock "$DATA/.seeds-data.lock" bash -c '[ -e "$1/.seeds-data-complete" ] || HARNESS="$2" bash "$3" "$1"' _ "$DATA" "$H" "$(dirname "$0")/data.sh"
   fi
 fi
-VAL_DATA=${VAL_DATA:-$DATA/sumo64_s2}
+VAL_DATA=${VAL_DATA:-$DATA/sumo64_val23}
 read -r -a train_data <<< "$TRAIN_DATA"
 read -r -a train_args <<< "${TRAIN_ARGS:---turn-deg 45 --turn-fraction 0.5}"
-read -r -a val_args <<< "${VAL_ARGS:---val-frames 3600}"
+read -r -a val_args <<< "${VAL_ARGS:---val-frames 7200}"
 init=()
 [ -n "$BACKBONE" ] && init=(--init-backbone "$BACKBONE" --freeze-backbone)
 run=$WORK/runs/s$seed/$v
