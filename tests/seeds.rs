@@ -6,7 +6,8 @@
 use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Output, Stdio};
 
 use crate::util::{harness, ok, repo, scratch};
 
@@ -52,13 +53,8 @@ fn task_indices_cover_every_variant_and_seed_once() {
     assert!(out.status.code() == Some(2) && String::from_utf8_lossy(&out.stderr).contains("SEEDS='0'"), "{out:?}");
 }
 
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_slice(&fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).expect("JSON")
-}
-
-#[test]
-fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
-    let dir = scratch("seeds_array");
+/// A real SUMO set of dense_grid seed 11 (116 frames) and a file naming two of its labelled frames.
+fn small_set(dir: &Path) -> (PathBuf, PathBuf) {
     let set = dir.join("set");
     // dense_grid's ego meets traffic after about 10 s: frames 106-115 have labelled actors.
     ok(harness(&["generate", "--scenario", "dense_grid", "--seeds", "11", "--frames", "116", "--out", set.to_str().expect("utf-8")]), "generate");
@@ -70,24 +66,40 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     assert_eq!(labelled.len(), 2, "frames 100-115 of dense_grid seed 11 have labelled actors");
     let only = dir.join("only.txt");
     fs::write(&only, labelled.join("\n")).expect("write ids");
-    let work = dir.join("work");
+    (set, only)
+}
+
+/// run_task.sh's settings for the tiny preset on `small_set`, with results under `work`.
+fn tiny_env(set: &Path, only: &Path, work: &Path, iterations: u32, snap_from: u32, snap_every: u32) -> Vec<(&'static str, String)> {
     let (set_s, only_s) = (set.display().to_string(), only.display().to_string());
-    let env = [
+    vec![
         ("HARNESS", env!("CARGO_BIN_EXE_harness").to_string()),
         ("WORK", work.display().to_string()),
         ("VARIANTS", "mlp spagnn".to_string()),
         ("SEEDS", "2".to_string()),
         ("PRESET", "tiny".to_string()),
-        ("ITERATIONS", "6".to_string()),
-        ("SNAP_FROM", "4".to_string()),
-        ("SNAP_EVERY", "1".to_string()),
+        ("ITERATIONS", iterations.to_string()),
+        ("SNAP_FROM", snap_from.to_string()),
+        ("SNAP_EVERY", snap_every.to_string()),
         ("SCHEDULE", "2,4".to_string()),
         ("BACKBONE", String::new()),
         ("TRAIN_DATA", format!("--data {set_s} --only {only_s}")),
         ("TRAIN_ARGS", "--batch-size 1".to_string()),
-        ("VAL_DATA", set_s.clone()),
+        ("VAL_DATA", set_s),
         ("VAL_ARGS", format!("--val-ids {only_s}")),
-    ];
+    ]
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).expect("JSON")
+}
+
+#[test]
+fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
+    let dir = scratch("seeds_array");
+    let (set, only) = small_set(&dir);
+    let work = dir.join("work");
+    let env = tiny_env(&set, &only, &work, 6, 4, 1);
     for k in 0..4 {
         ok(bash("run_task.sh", &[&k.to_string()], &env), &format!("task {k}"));
     }
@@ -111,7 +123,7 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     let before = fs::read(work.join("val/s1/spagnn/frames.jsonl")).expect("frames");
     let again = ok(bash("run_task.sh", &["3"], &env), "task 3 again");
     let err = String::from_utf8_lossy(&again.stderr);
-    assert!(!err.contains("train:") && !err.contains("average:"), "{err}");
+    assert!(!err.contains("train:") && !err.contains("average:") && !err.contains("validate"), "{err}");
     assert_eq!(fs::read(work.join("val/s1/spagnn/frames.jsonl")).expect("frames"), before);
     // Its mean and validation lost, with the snapshots gone and the run past them: refused in words, not retrained
     // from a later state. Redone from nothing: the same weights and frames, byte for byte.
@@ -124,9 +136,32 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.code() == Some(2) && err.contains("is at iteration 6, past the missing snapshot 4"), "{err}");
     fs::remove_dir_all(work.join("runs/s0/mlp")).expect("rm");
-    ok(bash("run_task.sh", &["0"], &env), "task 0 redone");
+    let mut keep = env.to_vec();
+    keep.push(("KEEP_SNAPSHOTS", "1".to_string()));
+    ok(bash("run_task.sh", &["0"], &keep), "task 0 redone");
     assert_eq!(sha(0), sha0, "the redone task's mean has other weights");
     assert_eq!(fs::read(work.join("val/s0/mlp/frames.jsonl")).expect("frames"), mlp0, "the redone task's frames differ");
+    for it in [4, 5, 6] {
+        let state = read_json(&work.join(format!("snapshots/s0/mlp/{it}/state.json")));
+        assert_eq!(state["iteration"].as_u64(), Some(it), "snapshot {it} holds another iteration: {state}");
+    }
+    // The last snapshot lost with the run at its iteration (a task stopped between the training and the copy):
+    // copied from the run, not trained again, and the same mean.
+    for d in ["val/s0/mlp", "models/s0/mlp", "snapshots/s0/mlp/6"] {
+        fs::remove_dir_all(work.join(d)).expect("rm");
+    }
+    let out = ok(bash("run_task.sh", &["0"], &keep), "task 0 with its last snapshot lost");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("train:"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(sha(0), sha0, "the mean after the lost snapshot has other weights");
+    // Settings that cannot give a mean are refused before any work.
+    for (k, v, phrase) in [("SNAP_FROM", "6", "must be below ITERATIONS"), ("SNAP_EVERY", "4", "not a multiple"), ("ITERATIONS", "x", "not a positive integer")] {
+        let mut bad = env.to_vec();
+        bad.retain(|(name, _)| *name != k);
+        bad.push((k, v.to_string()));
+        let out = bash("run_task.sh", &["1"], &bad);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.code() == Some(2) && err.contains(phrase), "{k}={v}: {err}");
+    }
 
     // Both seeds of both variants, the seeds paired.
     let out = dir.join("compare");
@@ -149,4 +184,45 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     assert!(err.contains("left out, not finished by every variant: s1") && err.contains("1 seeds: s0"), "{err}");
     let report = read_json(&dir.join("compare1").join("compare.json"));
     assert!(report["runs"].as_array().expect("runs").iter().all(|r| r["members"].as_array().map(Vec::len) == Some(1)), "{}", report["runs"]);
+}
+
+/// SIGTERM (a scheduler's preemption) in the middle of training: passed on to `harness train`, which saves where it
+/// is; the task stops in words (exit 2), and run again it resumes and ends with the weights of a run never stopped.
+#[test]
+fn a_task_stopped_by_sigterm_resumes_to_the_same_weights() {
+    let dir = scratch("seeds_sigterm");
+    let (set, only) = small_set(&dir);
+    let (work, reference) = (dir.join("work"), dir.join("reference"));
+    let env = tiny_env(&set, &only, &work, 200, 100, 100);
+    let mut cmd = Command::new("bash");
+    cmd.arg(script("run_task.sh")).arg("0").current_dir(repo()).stdout(Stdio::null()).stderr(Stdio::piped());
+    for (k, v) in &env {
+        cmd.env(k, v);
+    }
+    let mut child = cmd.spawn().expect("start run_task.sh");
+    let stderr = BufReader::new(child.stderr.take().expect("stderr"));
+    let mut log = String::new();
+    let mut sent = false;
+    for line in stderr.lines() {
+        let line = line.expect("stderr line");
+        if !sent && line.contains("iteration 50/100") {
+            ok(Command::new("kill").args(["-TERM", &child.id().to_string()]).output().expect("kill"), "kill -TERM");
+            sent = true;
+        }
+        log.push_str(&line);
+        log.push('\n');
+    }
+    let status = child.wait().expect("wait");
+    assert!(sent, "training never logged iteration 50: {log}");
+    assert_eq!(status.code(), Some(2), "{log}");
+    assert!(log.contains("stopped by SIGTERM"), "{log}");
+    let state = read_json(&work.join("runs/s0/mlp/state.json"));
+    let at = state["iteration"].as_u64().expect("iteration");
+    assert!((50..200).contains(&at), "saved at iteration {at}: {log}");
+    assert!(!work.join("val/s0/mlp").exists());
+    ok(bash("run_task.sh", &["0"], &env), "task 0 resumed");
+    let reference_env = tiny_env(&set, &only, &reference, 200, 100, 100);
+    ok(bash("run_task.sh", &["0"], &reference_env), "task 0 never stopped");
+    let sha = |w: &Path| read_json(&w.join("models/s0/mlp/state.json"))["model_sha256"].clone();
+    assert_eq!(sha(&work), sha(&reference), "the resumed task's mean differs from the uninterrupted one's");
 }

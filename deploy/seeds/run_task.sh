@@ -16,14 +16,21 @@
 #   ITERATIONS=12000 SNAP_FROM=8000 SNAP_EVERY=250 SCHEDULE=1000,2000 PRESET=cpu BACKBONE=models/spagnn_cpu
 #   TRAIN_DATA="--data $DATA/sumo64_ul --extra-data ..." TRAIN_ARGS="--turn-deg 45 --turn-fraction 0.5"
 #   VAL_DATA=$DATA/sumo64_val23 VAL_ARGS="--val-frames 7200"
-# BACKBONE="" trains the whole model from scratch instead of a second stage on a frozen backbone.
+# BACKBONE="" trains the whole model from scratch instead of a second stage on a frozen backbone. KEEP_SNAPSHOTS=1
+# keeps the snapshots after the validation (to average another range later); by default they are removed.
+#
+# Preemption: SIGTERM (Slurm's scancel or preemption, a Kubernetes pod's termination) and SIGINT are passed on to
+# the running `harness` command; `harness train` saves a checkpoint on either and exits, and the requeued task
+# resumes from it (a SIGKILL in the middle of that save leaves a checkpoint that `--resume` refuses as cut short:
+# remove the task's run and snapshots folders and run it again). One task's copies (a
+# replacement pod that starts while the old one terminates) take turns on a lock under WORK/locks.
 set -euo pipefail
 die() { echo "run_task.sh: $*" >&2; exit 2; }
 print=0
 if [ "${1:-}" = "--print" ]; then print=1; shift; fi
 [ $# -eq 1 ] || die "usage: run_task.sh [--print] TASK_INDEX"
-K=$1
-[[ $K =~ ^[0-9]+$ ]] || die "task index '$K' is not a non-negative integer"
+[[ $1 =~ ^[0-9]+$ ]] || die "task index '$1' is not a non-negative integer"
+K=$((10#$1))
 read -r -a variants <<< "${VARIANTS:-spagnn mlp mlp_rroi gnn gnn_global_boxes gnn_relative_boxes}"
 nseeds=${SEEDS:-20}
 first=${FIRST_SEED:-0}
@@ -44,51 +51,91 @@ ITERATIONS=${ITERATIONS:-12000}
 SNAP_FROM=${SNAP_FROM:-8000}
 SNAP_EVERY=${SNAP_EVERY:-250}
 BACKBONE=${BACKBONE-models/spagnn_cpu}
-if [ -z "${TRAIN_DATA:-}" ]; then
-  TRAIN_DATA="--data $DATA/sumo64_ul"
-  for d in sumo64_rb sumo64_extra sumo64_extra2 sumo32_train sumo64_4wcf; do TRAIN_DATA="$TRAIN_DATA --extra-data $DATA/$d"; done
+for x in ITERATIONS SNAP_FROM SNAP_EVERY; do [[ ${!x} =~ ^[1-9][0-9]*$ ]] || die "$x='${!x}' is not a positive integer"; done
+[ "$SNAP_FROM" -lt "$ITERATIONS" ] || die "SNAP_FROM=$SNAP_FROM must be below ITERATIONS=$ITERATIONS (the mean needs two snapshots)"
+snapshots=$(seq "$SNAP_FROM" "$SNAP_EVERY" "$ITERATIONS")
+[ "$(echo "$snapshots" | tail -n 1)" = "$ITERATIONS" ] || die "ITERATIONS - SNAP_FROM ($((ITERATIONS - SNAP_FROM))) is not a multiple of SNAP_EVERY=$SNAP_EVERY"
+if [ -z "${TRAIN_DATA:-}" ] || [ -z "${VAL_DATA:-}" ]; then
   if [ ! -e "$DATA/.seeds-data-complete" ]; then
     mkdir -p "$DATA"
     flock "$DATA/.seeds-data.lock" bash -c '[ -e "$1/.seeds-data-complete" ] || HARNESS="$2" bash "$3" "$1"' _ "$DATA" "$H" "$(dirname "$0")/data.sh"
   fi
 fi
+if [ -z "${TRAIN_DATA:-}" ]; then
+  TRAIN_DATA="--data $DATA/sumo64_ul"
+  for d in sumo64_rb sumo64_extra sumo64_extra2 sumo32_train sumo64_4wcf; do TRAIN_DATA="$TRAIN_DATA --extra-data $DATA/$d"; done
+fi
 VAL_DATA=${VAL_DATA:-$DATA/sumo64_val23}
 read -r -a train_data <<< "$TRAIN_DATA"
-read -r -a train_args <<< "${TRAIN_ARGS:---turn-deg 45 --turn-fraction 0.5}"
-read -r -a val_args <<< "${VAL_ARGS:---val-frames 7200}"
+read -r -a train_args <<< "${TRAIN_ARGS---turn-deg 45 --turn-fraction 0.5}"
+read -r -a val_args <<< "${VAL_ARGS---val-frames 7200}"
 init=()
 [ -n "$BACKBONE" ] && init=(--init-backbone "$BACKBONE" --freeze-backbone)
 run=$WORK/runs/s$seed/$v
 snaps=$WORK/snapshots/s$seed/$v
 mean=$WORK/models/s$seed/$v
 val=$WORK/val/s$seed/$v
+mkdir -p "$WORK/locks"
+exec 9> "$WORK/locks/s$seed-$v.lock"
+flock 9
 echo "task $K: variant $v, seed $seed -> $val"
+
+child= stopping=
+pass_on() { stopping=$1; if [ -n "$child" ]; then kill "-$1" "$child" 2>/dev/null || true; fi; }
+trap 'pass_on TERM' TERM
+trap 'pass_on INT' INT
+# Runs a command in the background so that the traps can pass a signal on; stops the task (exit 2) once one came.
+run_child() {
+  [ -z "$stopping" ] || die "stopped by SIG$stopping: run the task again to resume"
+  "$@" &
+  child=$!
+  local rc=0
+  wait "$child" || rc=$?
+  # A trapped signal interrupts `wait`: wait again for the child to finish saving.
+  while kill -0 "$child" 2>/dev/null; do wait "$child" || rc=$?; done
+  child=
+  [ -z "$stopping" ] || die "stopped by SIG$stopping: run the task again to resume"
+  return $rc
+}
+iteration_of() { grep -m1 -o '"iteration": *[0-9]*' "$1/state.json" | grep -o '[0-9]*$'; }
+
 if [ ! -e "$val/frames.jsonl" ]; then
   if [ ! -e "$mean/model.bpk" ]; then
     list=()
-    for it in $(seq "$SNAP_FROM" "$SNAP_EVERY" "$ITERATIONS"); do
+    for it in $snapshots; do
+      [ -z "$stopping" ] || die "stopped by SIG$stopping: run the task again to resume"
       list+=(--checkpoint "$snaps/$it")
       [ -e "$snaps/$it/model.bpk" ] && continue
       resume=()
       at=0
       if [ -e "$run/state.json" ]; then
         resume=(--resume)
-        at=$(grep -m1 -o '"iteration": *[0-9]*' "$run/state.json" | grep -o '[0-9]*$')
+        at=$(iteration_of "$run")
       fi
       [ "$at" -le "$it" ] || die "$run is at iteration $at, past the missing snapshot $it: remove $run and $snaps to redo the task"
-      [ "$at" -eq "$it" ] || "$H" train "${train_data[@]}" "${train_args[@]}" --preset "${PRESET:-cpu}" --variant "$v" --out "$run" --seed "$seed" \
-        ${init[@]+"${init[@]}"} --iterations "$it" --schedule "${SCHEDULE:-1000,2000}" --val-every 0 --val-frames 0 \
-        --checkpoint-every "$SNAP_EVERY" ${resume[@]+"${resume[@]}"}
-      rm -rf "$snaps/$it.tmp" && mkdir -p "$snaps/$it.tmp"
-      cp "$run"/{model.bpk,config.json,state.json,grid.json} "$snaps/$it.tmp/" && mv "$snaps/$it.tmp" "$snaps/$it"
+      if [ "$at" -lt "$it" ]; then
+        run_child "$H" train "${train_data[@]}" ${train_args[@]+"${train_args[@]}"} --preset "${PRESET:-cpu}" --variant "$v" \
+          --out "$run" --seed "$seed" ${init[@]+"${init[@]}"} --iterations "$it" --schedule "${SCHEDULE:-1000,2000}" \
+          --val-every 0 --val-frames 0 --checkpoint-every "$SNAP_EVERY" ${resume[@]+"${resume[@]}"}
+      fi
+      at=$(iteration_of "$run")
+      [ "$at" -eq "$it" ] || die "$run stopped at iteration $at, not $it (interrupted?): run the task again to resume"
+      rm -rf "$snaps/$it.tmp"
+      mkdir -p "$snaps/$it.tmp"
+      cp "$run"/{model.bpk,config.json,state.json,grid.json} "$snaps/$it.tmp/"
+      want=$(grep -m1 -o '"model_sha256": *"[0-9a-f]*"' "$snaps/$it.tmp/state.json" | grep -o '[0-9a-f]\{64\}')
+      got=$(sha256sum "$snaps/$it.tmp/model.bpk" | cut -c1-64)
+      [ "$want" = "$got" ] || die "the copy of $run at iteration $it does not match its state.json (written meanwhile?): run the task again"
+      mv "$snaps/$it.tmp" "$snaps/$it"
     done
-    rm -rf "$mean.tmp" && mkdir -p "$(dirname "$mean")"
-    "$H" average "${list[@]}" --out "$mean.tmp"
+    rm -rf "$mean.tmp"
+    mkdir -p "$(dirname "$mean")"
+    run_child "$H" average "${list[@]}" --out "$mean.tmp"
     mv "$mean.tmp" "$mean"
   fi
   rm -rf "$val.tmp"
-  "$H" validate --checkpoint "$mean" --data "$VAL_DATA" "${val_args[@]}" --out "$val.tmp"
+  run_child "$H" validate --checkpoint "$mean" --data "$VAL_DATA" ${val_args[@]+"${val_args[@]}"} --out "$val.tmp"
   mv "$val.tmp" "$val"
 fi
-rm -rf "$snaps"
+[ "${KEEP_SNAPSHOTS:-0}" = 1 ] || rm -rf "$snaps"
 echo "task $K: done, $val/metrics.json"

@@ -4,14 +4,19 @@
 # task to start generates the data (deploy/seeds/data.sh, 52 GB, under a lock; the others wait on it). Submit from
 # the repository root on a shared filesystem, then compare once all are done:
 #   jid=$(sbatch --parsable deploy/slurm/seeds.sbatch)
-#   sbatch --dependency=afterok:$jid --wrap 'deploy/seeds/compare.sh results/table3_seeds_array'
-# `--requeue` is safe: a task resumes from its last snapshot. SEEDS here and --array must agree (6 x SEEDS - 1).
+#   sbatch --dependency=afterany:$jid --wrap 'deploy/seeds/compare.sh results/table3_seeds_array'
+# `--requeue` is safe: on preemption `harness train` saves (SIGTERM) and the requeued task resumes from there.
+# --signal: SIGTERM 2 min before the time limit, to the batch shell, which is run_task.sh itself (exec), and it
+# passes it on. compare.sh uses the seeds every variant finished, so it can run after failed tasks too
+# (afterany). SEEDS here and --array must agree (6 x SEEDS - 1).
 #SBATCH --job-name=interplay-seeds
 #SBATCH --array=0-119
 #SBATCH --cpus-per-task=2
 #SBATCH --mem=6G
 #SBATCH --time=02:00:00
 #SBATCH --requeue
+#SBATCH --signal=B:TERM@120
 #SBATCH --output=results/slurm-seeds-%A_%a.log
 set -euo pipefail
-SEEDS=20 deploy/seeds/run_task.sh "${SLURM_ARRAY_TASK_ID}"
+export SEEDS=20
+exec deploy/seeds/run_task.sh "${SLURM_ARRAY_TASK_ID}"

@@ -3,7 +3,7 @@
 //! The order of samples is a permutation per epoch drawn from `(seed, epoch)` and every random choice of an
 //! iteration from `(seed, iteration)`, so `--resume` continues exactly where an interrupted run stopped. A
 //! checkpoint (config.json, model.bpk, optimizer.bpk, state.json, grid.json, loss_curve.png) is written every
-//! `--checkpoint-every` iterations, on Ctrl-C and at the end; validation (the metrics crate's report on the
+//! `--checkpoint-every` iterations, on Ctrl-C or SIGTERM and at the end; validation (the metrics crate's report on the
 //! set's `val` split, world frame) every `--val-every` iterations and at the end, into `metrics.json`.
 
 use std::path::{Path, PathBuf};
