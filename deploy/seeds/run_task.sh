@@ -84,9 +84,10 @@ child= stopping=
 pass_on() { stopping=$1; if [ -n "$child" ]; then kill "-$1" "$child" 2>/dev/null || true; fi; }
 trap 'pass_on TERM' TERM
 trap 'pass_on INT' INT
+check_stop() { [ -z "$stopping" ] || die "stopped by SIG$stopping: run the task again to resume"; }
 # Runs a command in the background so that the traps can pass a signal on; stops the task (exit 2) once one came.
 run_child() {
-  [ -z "$stopping" ] || die "stopped by SIG$stopping: run the task again to resume"
+  check_stop
   "$@" &
   child=$!
   local rc=0
@@ -94,7 +95,7 @@ run_child() {
   # A trapped signal interrupts `wait`: wait again for the child to finish saving.
   while kill -0 "$child" 2>/dev/null; do wait "$child" || rc=$?; done
   child=
-  [ -z "$stopping" ] || die "stopped by SIG$stopping: run the task again to resume"
+  check_stop
   return $rc
 }
 iteration_of() { grep -m1 -o '"iteration": *[0-9]*' "$1/state.json" | grep -o '[0-9]*$'; }
@@ -103,7 +104,7 @@ if [ ! -e "$val/frames.jsonl" ]; then
   if [ ! -e "$mean/model.bpk" ]; then
     list=()
     for it in $snapshots; do
-      [ -z "$stopping" ] || die "stopped by SIG$stopping: run the task again to resume"
+      check_stop
       list+=(--checkpoint "$snaps/$it")
       [ -e "$snaps/$it/model.bpk" ] && continue
       resume=()
