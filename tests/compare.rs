@@ -1,6 +1,7 @@
 //! `harness compare`: differences between runs over the same frames with paired block-bootstrap intervals;
 //! the same inputs give the same bytes; a group of seeds by its mean, with the seeds resampled; runs over other
-//! frames, a lone run, a missing folder and a malformed group are refused.
+//! frames, a lone run, a missing folder and a malformed group are refused; a run over several validation sets
+//! (DIR+DIR) is compared as the one set they make.
 
 use std::fs;
 use std::path::Path;
@@ -13,8 +14,13 @@ use crate::util::{harness, ok, scratch};
 /// 10 m/s, each detected exactly; their forecasts are off across the lane by `err(window)` metres at every
 /// step.
 fn frames_jsonl(windows: u32, err: impl Fn(u32) -> f64) -> String {
+    windows_jsonl(0..windows, err)
+}
+
+/// Windows `ws` of [`frames_jsonl`]'s sequence (window w at frames and times of w x 1000).
+fn windows_jsonl(ws: std::ops::Range<u32>, err: impl Fn(u32) -> f64) -> String {
     let mut out = String::new();
-    for w in 0..windows {
+    for w in ws {
         for i in 0..40u32 {
             let n = w * 1000 + i;
             let t = f64::from(n) / 10.0;
@@ -136,5 +142,64 @@ fn compare_refuses_other_frames_one_run_and_missing_folders() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && stderr.contains(want), "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn a_run_over_several_sets_is_compared_as_the_one_set_they_make() {
+    // Six windows, each a block; a run's error grows with the window. Split at window 3 into two "validation
+    // sets" (the second one's frames and times restart from 3000, not 0, as another set's own numbering would
+    // not line up either), then joined with +: the same blocks in the same order, so the same statistics.
+    let dir = scratch("compare_sets");
+    let err_a = |w: u32| 0.1 + 0.05 * f64::from(w);
+    let err_b = |w: u32| 0.3 - 0.02 * f64::from(w);
+    let whole_a = write_run(&dir, "whole_a", &frames_jsonl(6, err_a));
+    let whole_b = write_run(&dir, "whole_b", &frames_jsonl(6, err_b));
+    let shift = |text: String| -> String {
+        // The second set numbered from 0 again: frames and times moved back by window 3's start.
+        text.lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).expect("line");
+                v["frame"] = json!(v["frame"].as_u64().expect("frame") - 3000);
+                v["t"] = json!(v["t"].as_f64().expect("t") - 300.0);
+                format!("{v}\n")
+            })
+            .collect()
+    };
+    let a1 = write_run(&dir, "a_set1", &windows_jsonl(0..3, err_a));
+    let a2 = write_run(&dir, "a_set2", &shift(windows_jsonl(3..6, err_a)));
+    let b1 = write_run(&dir, "b_set1", &windows_jsonl(0..3, err_b));
+    let b2 = write_run(&dir, "b_set2", &shift(windows_jsonl(3..6, err_b)));
+    let whole_out = dir.join("whole");
+    let joined_out = dir.join("joined");
+    ok(harness(&["compare", "--run", &format!("A={whole_a}"), "--run", &format!("B={whole_b}"), "--out", whole_out.to_str().expect("utf-8")]), "compare whole");
+    let printed = ok(
+        harness(&["compare", "--run", &format!("A={a1}+{a2}"), "--run", &format!("B={b1}+{b2}"), "--out", joined_out.to_str().expect("utf-8")]),
+        "compare joined",
+    );
+    assert!(String::from_utf8_lossy(&printed.stdout).contains("spans several validation sets"));
+    let read = |d: &Path| -> serde_json::Value { serde_json::from_slice(&fs::read(d.join("compare.json")).expect("compare.json")).expect("JSON") };
+    let (whole, joined) = (read(&whole_out), read(&joined_out));
+    assert_eq!((joined["frames"].as_u64(), joined["blocks"].as_u64()), (Some(240), Some(6)), "{joined}");
+    assert_eq!(joined["comparisons"], whole["comparisons"]);
+    assert_eq!(joined["runs"][0]["l2_cm_3s"], whole["runs"][0]["l2_cm_3s"]);
+    assert_eq!(joined["runs"][1]["members"][0]["sets"].as_array().map(Vec::len), Some(2), "{joined}");
+    // Without the gap the second set's first window would continue the first set's last one: joined, a
+    // 3 s forecast near the end of set 1 must find no truth in set 2. The first set alone has 3 windows of
+    // 10 actor-frames each with a truth 3 s later, x 2 cars; the join adds exactly the second set's.
+    let one_set = ok(harness(&["compare", "--run", &format!("A={a1}"), "--run", &format!("B={b1}")]), "compare one set");
+    assert!(String::from_utf8_lossy(&one_set.stdout).contains("| A - B | 60 |"), "{}", String::from_utf8_lossy(&one_set.stdout));
+    assert!(String::from_utf8_lossy(&printed.stdout).contains("| A - B | 120 |"), "{}", String::from_utf8_lossy(&printed.stdout));
+    // Sets in another order are other frames (their numbers agree, their ground truth does not); a set twice,
+    // an empty or a missing one is refused.
+    for (spec_a, want) in [
+        (format!("A={a2}+{a1}"), "has the same actors in other places"),
+        (format!("A={a1}+{a1}"), "is listed twice"),
+        (format!("A={a1}+"), "an empty folder name"),
+        (format!("A={a1}+/nonexistent/set"), "no /nonexistent/set"),
+    ] {
+        let out = harness(&["compare", "--run", &spec_a, "--run", &format!("B={b1}+{b2}")]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(want) && !stderr.contains("panicked"), "{spec_a}: {stderr}");
     }
 }

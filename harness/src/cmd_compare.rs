@@ -7,12 +7,18 @@
 //!
 //! A label may name several runs (`--run LABEL=DIR,DIR,...`: one forecaster trained with several seeds); it is
 //! then compared as a group, by the mean of its runs, with the runs resampled too (`metrics::compare_groups`).
+//!
+//! One run may also span several validation sets (`--run LABEL=DIR+DIR`: the same checkpoint validated on, say,
+//! seeds 2 and 3): their frames are joined in the order given into one run, with one operating point over all of
+//! them, as if they were one set. The join keeps every set's frames apart: set k's frame numbers and times are
+//! moved past set k-1's, with a gap, so no resampling block and no future-truth lookup crosses from one set
+//! into the next. The same sets in the same order therefore give every run the same joined frames.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use metrics::{BootstrapConfig, Comparison, RunDraws, RunItems, Statistic, blocks, compare_groups, run_items};
+use metrics::{BootstrapConfig, Comparison, FrameRecord, RunDraws, RunItems, Statistic, blocks, compare_groups, run_items};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -25,6 +31,8 @@ pub struct CompareArgs {
     /// A run: a folder holding `frames.jsonl` (or the file itself), as DIR or LABEL=DIR; at least two, all over
     /// the same frames. The label defaults to the folder's name. LABEL=DIR,DIR,... makes a group of runs (one
     /// forecaster trained with several seeds), compared by the mean of its runs with the runs resampled as well.
+    /// DIR+DIR+... is one run over several validation sets, their frames joined in that order (give every run
+    /// the same sets in the same order); a path that exists as written is taken whole, `+` and all.
     #[arg(long = "run", required = true)]
     runs: Vec<String>,
     /// The label of the run the others are compared against (A in A - B); default the first.
@@ -59,7 +67,10 @@ pub struct CompareArgs {
 /// One run as `compare.json` lists it: its own values over all of its items.
 #[derive(Debug, Serialize)]
 struct MemberRow {
+    /// The run's first (usually only) frames.jsonl.
     frames_jsonl: PathBuf,
+    /// Every frames.jsonl joined into the run, in order (`DIR+DIR`); the one file of a run over one set.
+    sets: Vec<PathBuf>,
     score_threshold: f64,
     achieved_recall: f64,
     num_matched: usize,
@@ -108,40 +119,80 @@ struct CompareReport {
     comparisons: Vec<PairRow>,
 }
 
-/// `LABEL=DIR`, `DIR` or `LABEL=DIR,DIR,...` -> (label, the frames.jsonl paths).
-fn parse_run(spec: &str) -> Result<(String, Vec<PathBuf>)> {
+/// `LABEL=DIR`, `DIR`, `LABEL=DIR,DIR,...` or with `DIR+DIR` members -> (label, each run's frames.jsonl paths,
+/// one a set).
+fn parse_run(spec: &str) -> Result<(String, Vec<Vec<PathBuf>>)> {
     let (label, paths) = match spec.split_once('=') {
         Some((l, p)) if !l.is_empty() && !l.contains('/') => (Some(l.to_string()), p),
         _ => (None, spec),
     };
-    let paths: Vec<PathBuf> = paths.split(',').map(PathBuf::from).collect();
-    if paths.len() > 1 && label.is_none() {
+    let members: Vec<&str> = paths.split(',').collect();
+    if members.len() > 1 && label.is_none() {
         bail!("--run {spec}: a group of runs needs a label (--run LABEL=DIR,DIR,...)");
     }
-    let mut files = Vec::with_capacity(paths.len());
-    for path in &paths {
-        if path.as_os_str().is_empty() {
-            bail!("--run {spec}: an empty folder name");
+    let mut runs: Vec<Vec<PathBuf>> = Vec::with_capacity(members.len());
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for member in members {
+        let sets: Vec<&str> = if Path::new(member).exists() { vec![member] } else { member.split('+').collect() };
+        let mut files = Vec::with_capacity(sets.len());
+        for set in sets {
+            if set.is_empty() {
+                bail!("--run {spec}: an empty folder name");
+            }
+            let path = Path::new(set);
+            let file = if path.is_dir() { path.join("frames.jsonl") } else { path.to_path_buf() };
+            if !file.is_file() {
+                bail!("--run {spec}: no {} (expected a run folder holding frames.jsonl, or the file)", file.display());
+            }
+            if seen.contains(&file) {
+                bail!("--run {spec}: {} is listed twice", file.display());
+            }
+            seen.push(file.clone());
+            files.push(file);
         }
-        let file = if path.is_dir() { path.join("frames.jsonl") } else { path.clone() };
-        if !file.is_file() {
-            bail!("--run {spec}: no {} (expected a run folder holding frames.jsonl, or the file)", file.display());
-        }
-        if files.contains(&file) {
-            bail!("--run {spec}: {} is listed twice", file.display());
-        }
-        files.push(file);
+        runs.push(files);
     }
     let label = match label {
         Some(l) => l,
         None => {
-            let path = &paths[0];
-            let dir = if path.is_dir() { path.as_path() } else { path.parent().unwrap_or(Path::new(".")) };
+            let path = &runs[0][0];
+            let dir = path.parent().unwrap_or(Path::new("."));
             let name = dir.canonicalize().ok().and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()));
             name.unwrap_or_else(|| spec.to_string())
         }
     };
-    Ok((label, files))
+    Ok((label, runs))
+}
+
+/// Frame numbers between two joined sets: no 60-frame block spans it.
+const JOIN_GAP_FRAMES: u64 = 1_000_000;
+/// Seconds between two joined sets: far past the longest forecast horizon, so a future-truth lookup (by time)
+/// never reaches the next set.
+const JOIN_GAP_S: f64 = 1000.0;
+
+/// One run's frames from its sets, joined in order: set k's frames moved to start `JOIN_GAP_FRAMES` frames and
+/// `JOIN_GAP_S` seconds after set k-1's last.
+fn join_sets(files: &[PathBuf]) -> Result<Vec<FrameRecord>> {
+    let mut joined: Vec<FrameRecord> = Vec::new();
+    for file in files {
+        let mut frames = read_frames(file)?;
+        if frames.is_empty() {
+            bail!("{}: no frames", file.display());
+        }
+        metrics::validate(&frames).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+        if let Some(last) = joined.last() {
+            let (first_frame, first_t) = (frames[0].frame, frames[0].t);
+            let frame_base = last.frame + JOIN_GAP_FRAMES;
+            let t_shift = last.t + JOIN_GAP_S - first_t;
+            for f in &mut frames {
+                // In order (validated above): f.frame >= first_frame.
+                f.frame = frame_base + (f.frame - first_frame);
+                f.t += t_shift;
+            }
+        }
+        joined.extend(frames);
+    }
+    Ok(joined)
 }
 
 /// A group's value of one statistic: the mean, then its runs' values (`137.2 (136.0, 138.4)`); a lone run's value.
@@ -185,6 +236,12 @@ fn markdown(r: &CompareReport) -> String {
              frames'. With n runs a group the seed part is too narrow by the factor sqrt((n - 1) / n) (0.71 for two, \
              0.82 for three): read a separated cell of a two-seed group as a lead, not a verdict. With \
              --paired-seeds two groups of one size draw their k-th runs together (they share a training seed).\n\n",
+        );
+    }
+    if r.runs.iter().any(|g| g.members.iter().any(|m| m.sets.len() > 1)) {
+        md.push_str(
+            "A run written DIR+DIR spans several validation sets: their frames are joined in the order given, with \
+             one operating point over all of them, and no resampling block spans two sets.\n\n",
         );
     }
     md.push_str("| run | runs | matched | score threshold | L2 1 s (cm) | L2 3 s (cm) | coll. 0-1 s (per mille) | coll. 0-3 s (per mille) |\n");
@@ -257,7 +314,7 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     if a.block_frames == 0 || a.resamples == 0 {
         bail!("--block-frames and --resamples must be at least 1");
     }
-    let specs: Vec<(String, Vec<PathBuf>)> = a.runs.iter().map(|s| parse_run(s)).collect::<Result<_>>()?;
+    let specs: Vec<(String, Vec<Vec<PathBuf>>)> = a.runs.iter().map(|s| parse_run(s)).collect::<Result<_>>()?;
     if specs.len() < 2 {
         bail!("compare needs at least two --run, got {}", specs.len());
     }
@@ -272,16 +329,14 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
         })?,
         None => 0,
     };
-    let files: Vec<(&str, &PathBuf)> = specs.iter().flat_map(|(l, fs)| fs.iter().map(move |f| (l.as_str(), f))).collect();
+    let files: Vec<(&str, &Vec<PathBuf>)> = specs.iter().flat_map(|(l, fs)| fs.iter().map(move |f| (l.as_str(), f))).collect();
     eprintln!("reading {} runs ...", files.len());
     let flat: Vec<RunItems> = files
         .par_iter()
-        .map(|&(label, file)| -> Result<RunItems> {
-            let frames = read_frames(file)?;
-            if frames.is_empty() {
-                bail!("{}: no frames", file.display());
-            }
-            let items = run_items(&frames, a.recall).with_context(|| format!("scoring run `{label}` ({})", file.display()))?;
+        .map(|&(label, sets)| -> Result<RunItems> {
+            let frames = join_sets(sets)?;
+            let names = sets.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
+            let items = run_items(&frames, a.recall).with_context(|| format!("scoring run `{label}` ({names})"))?;
             eprintln!("  {label}: {} frames, {} matched", items.num_frames(), items.num_matched());
             Ok(items)
         })
@@ -319,7 +374,8 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
                 .map(|(file, it)| {
                     let v = it.values();
                     MemberRow {
-                        frames_jsonl: file.clone(),
+                        frames_jsonl: file[0].clone(),
+                        sets: file.clone(),
                         score_threshold: it.score_threshold,
                         achieved_recall: it.achieved_recall,
                         num_matched: it.num_matched(),

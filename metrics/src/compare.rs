@@ -93,6 +93,9 @@ pub struct RunItems {
     frames: Vec<u64>,
     /// Each frame's actor ids (the ground truth both runs must share).
     actor_ids: Vec<Vec<String>>,
+    /// Each frame's ground-truth boxes, digested ([`truth_digest`]): two runs over other scenes whose frame
+    /// numbers and actor ids happen to agree (one scenario's seeds name their vehicles alike) still differ here.
+    truth: Vec<u64>,
     /// The matched pairs in frame, then detection order: frame index, actor index, L2 at 1 s and 3 s (cm).
     pairs: Vec<(usize, usize, [Option<f64>; 2])>,
     /// Per frame, its trajectories and collisions.
@@ -151,6 +154,7 @@ pub fn run_items(frames: &[FrameRecord], recall: f64) -> Result<RunItems, Metric
     Ok(RunItems {
         frames: frames.iter().map(|f| f.frame).collect(),
         actor_ids: frames.iter().map(|f| f.actors.iter().map(|a| a.id.clone()).collect()).collect(),
+        truth: frames.iter().map(truth_digest).collect(),
         pairs,
         collisions: collision_counts(frames, op.score_threshold),
         score_threshold: op.score_threshold,
@@ -211,6 +215,25 @@ fn ratio(num: f64, den: f64, scale: f64) -> f64 {
     if den == 0.0 { 0.0 } else { scale * num / den }
 }
 
+/// FNV-1a over the bits of a frame's time and of every actor box, in order: runs over one set read the same
+/// labels, so their digests agree exactly.
+fn truth_digest(frame: &FrameRecord) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: f64| {
+        for byte in v.to_bits().to_le_bytes() {
+            h = (h ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    eat(frame.t);
+    for a in &frame.actors {
+        let b = &a.bbox;
+        for v in [b.x, b.y, b.heading, b.length, b.width] {
+            eat(v);
+        }
+    }
+    h
+}
+
 fn check_same_frames(a: &RunItems, b: &RunItems) -> Result<(), MetricsError> {
     let different = |detail: String| Err(MetricsError::DifferentFrames { detail });
     if a.frames.len() != b.frames.len() {
@@ -222,6 +245,9 @@ fn check_same_frames(a: &RunItems, b: &RunItems) -> Result<(), MetricsError> {
         }
         if a.actor_ids[i] != b.actor_ids[i] {
             return different(format!("frames[{i}] (frame {fa}) has other actors"));
+        }
+        if a.truth[i] != b.truth[i] {
+            return different(format!("frames[{i}] (frame {fa}) has the same actors in other places (another scene?)"));
         }
     }
     Ok(())
@@ -560,5 +586,10 @@ mod tests {
         let e = compare(&a, &a, &BootstrapConfig { resamples: 0, ..BootstrapConfig::default() }).unwrap_err();
         assert!(e.to_string().contains("resamples"), "{e}");
         assert!(run_items(&run(1, |_, _| 0.2), 1.5).is_err());
+        // The same frame numbers and actor ids in another scene (one actor 1 cm elsewhere): refused too.
+        let mut moved = run(3, |_, _| 0.2);
+        moved[70].actors[0].bbox.y += 0.01;
+        let e = compare(&a, &run_items(&moved, 0.8).unwrap(), &BootstrapConfig::default()).unwrap_err();
+        assert!(e.to_string().contains("frames[70] (frame 1030) has the same actors in other places"), "{e}");
     }
 }
