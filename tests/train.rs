@@ -65,6 +65,41 @@ fn the_model_overfits_two_recorded_frames() {
     for f in ["frames.jsonl", "validation.json", "pr_curve.png"] {
         assert!(val.join(f).is_file(), "validate wrote no {f}");
     }
+    // --oracle-boxes: the second stage on the labels' boxes. They are the detections (AP 1, no error at 0 s
+    // beyond f32 rounding), one per labelled actor, and the forecasts from them are the model's own: on these
+    // overfit frames its detections sit on the labels, so each oracle box's 1 s forecast lies within one
+    // standard deviation (its larger sigma) of the forecast of the detection nearest to it.
+    let oracle = dir.join("val_oracle");
+    ok(harness(&["validate", "--checkpoint", model.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--oracle-boxes", "--out", oracle.to_str().expect("utf-8")]), "validate --oracle-boxes");
+    let o: serde_json::Value = serde_json::from_slice(&fs::read(oracle.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");
+    assert_eq!((o["detection"]["ap"]["0.5"].as_f64(), o["detection"]["ap"]["0.7"].as_f64()), (Some(1.0), Some(1.0)), "{o}");
+    assert!(o["forecast"]["l2_cm"]["0s"].as_f64().expect("L2 0 s") < 1e-3, "{o}");
+    let frames = |d: &std::path::Path| -> Vec<serde_json::Value> {
+        fs::read_to_string(d.join("frames.jsonl")).expect("frames").lines().map(|l| serde_json::from_str(l).expect("frame")).collect()
+    };
+    let (oracle_frames, detected_frames) = (frames(&oracle), frames(&val));
+    let labelled_actors: usize = labelled.iter().map(|id| fs::read_to_string(set.join("labels").join(format!("{id}.txt"))).expect("labels").lines().count()).sum();
+    let f = |v: &serde_json::Value| v.as_f64().expect("f64");
+    let mut oracle_detections = 0;
+    for (of, df) in oracle_frames.iter().zip(&detected_frames) {
+        for od in of["detections"].as_array().expect("detections") {
+            oracle_detections += 1;
+            assert_eq!(od["score"].as_f64(), Some(1.0));
+            let near = df["detections"].as_array().expect("detections").iter()
+                .min_by(|a, b| {
+                    let d = |x: &serde_json::Value| (f(&x["box"]["x"]) - f(&od["box"]["x"])).hypot(f(&x["box"]["y"]) - f(&od["box"]["y"]));
+                    d(a).total_cmp(&d(b))
+                })
+                .expect("a detection");
+            let (a, b) = (&od["forecast"][9], &near["forecast"][9]);
+            assert_eq!((f(&a["t"]), f(&b["t"])), (1.0, 1.0));
+            let gap = (f(&a["mu_x"]) - f(&b["mu_x"])).hypot(f(&a["mu_y"]) - f(&b["mu_y"]));
+            assert!(gap < f(&b["sigma_x"]).max(f(&b["sigma_y"])), "oracle and detected 1 s forecasts {gap} m apart: {a} {b}");
+        }
+    }
+    assert_eq!(oracle_detections, labelled_actors, "one oracle detection per labelled actor");
+    let provenance: serde_json::Value = serde_json::from_slice(&fs::read(oracle.join("validation.json")).expect("validation.json")).expect("JSON");
+    assert_eq!(provenance["oracle_boxes"], serde_json::Value::Bool(true));
     // The set has no val split: refused in words.
     let none = harness(&["validate", "--checkpoint", model.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--out", dir.join("val2").to_str().expect("utf-8")]);
     assert!(!none.status.success() && String::from_utf8_lossy(&none.stderr).contains("no frames to score"), "{}", String::from_utf8_lossy(&none.stderr));

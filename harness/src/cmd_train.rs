@@ -150,6 +150,11 @@ pub struct ValidateArgs {
     /// Compute backend (as `train`).
     #[arg(long)]
     backend: Option<String>,
+    /// Give the second stage the ground-truth boxes instead of the detector's (each a detection of score 1):
+    /// the forecaster alone, without the detector's misses, false positives and box errors. Detection AP is
+    /// then 1 by construction; the forecasts and collisions are the model's own.
+    #[arg(long)]
+    oracle_boxes: bool,
 }
 
 /// `harness validate`: scores a checkpoint on a training set's held-out frames, as `train` validates.
@@ -169,7 +174,11 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
         bail!("{}: no frames to score (the val split is empty)", a.data.display());
     }
     eprintln!("validate: {} on {} val frames of {} ({compute} backend)", a.checkpoint.display(), ids.len(), a.data.display());
-    let (report, scored) = validate_detailed(&loaded.model, &loaded.config, &set, &ids, &device)?;
+    let boxes = if a.oracle_boxes { Boxes::Oracle } else { Boxes::Detected };
+    if a.oracle_boxes {
+        eprintln!("validate: --oracle-boxes: the second stage reads the ground-truth boxes, not the detections");
+    }
+    let (report, scored) = validate_detailed(&loaded.model, &loaded.config, &set, &ids, boxes, &device)?;
     let frames: Vec<FrameRecord> = scored.iter().map(|s| s.record.clone()).collect();
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut jsonl = Vec::new();
@@ -187,6 +196,7 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
         "data": a.data.display().to_string(),
         "data_manifest_sha256": file_sha256(&a.data.join("manifest.json"))?,
         "validation_frames": ids.len(),
+        "oracle_boxes": a.oracle_boxes,
         "first_id": ids.first(),
         "last_id": ids.last(),
     });
@@ -474,7 +484,7 @@ fn validation_ids(all: &[String], want: usize, labelled: impl Fn(&str) -> bool) 
 /// Runs the model over `ids` and evaluates with the metrics crate (frames of different sequences are put
 /// 1000 s apart so that no future crosses a sequence).
 pub fn validate(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[String], device: &spagnn::Device) -> Result<(metrics::MetricsReport, Vec<FrameRecord>)> {
-    let (report, scored) = validate_detailed(model, cfg, set, ids, device)?;
+    let (report, scored) = validate_detailed(model, cfg, set, ids, Boxes::Detected, device)?;
     Ok((report, scored.into_iter().map(|s| s.record).collect()))
 }
 
@@ -489,14 +499,31 @@ pub struct ScoredFrame {
     pub whole_in_grid: Vec<bool>,
 }
 
+/// Which boxes the second stage reads in [`validate_detailed`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Boxes {
+    /// The detector's (as inference).
+    Detected,
+    /// The sample's ground-truth boxes, each a detection of score 1 (`validate --oracle-boxes`).
+    Oracle,
+}
+
 /// [`validate`], keeping each frame's sequence and which actors lie wholly inside the grid.
-pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[String], device: &spagnn::Device) -> Result<(metrics::MetricsReport, Vec<ScoredFrame>)> {
+pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[String], boxes: Boxes, device: &spagnn::Device) -> Result<(metrics::MetricsReport, Vec<ScoredFrame>)> {
     let mut scored = Vec::with_capacity(ids.len());
     let mut seq_index: Vec<String> = Vec::new();
     for id in ids {
         let s = set.load(id)?;
-        let turned: Vec<(spagnn::SampleInput, f32)> = test_time_turns(cfg).into_iter().map(|(load, back)| set.load_turned(id, load).map(|t| (t.sample.input, back))).collect::<Result<_>>()?;
-        let dets = model.infer_views(cfg, &s.sample.input, &turned, device);
+        let dets = match boxes {
+            Boxes::Detected => {
+                let turned: Vec<(spagnn::SampleInput, f32)> = test_time_turns(cfg).into_iter().map(|(load, back)| set.load_turned(id, load).map(|t| (t.sample.input, back))).collect::<Result<_>>()?;
+                model.infer_views(cfg, &s.sample.input, &turned, device)
+            }
+            Boxes::Oracle => {
+                let truth: Vec<spagnn::BevBox> = s.sample.actors.iter().map(|a| a.bbox).collect();
+                model.infer_on_boxes(cfg, &s.sample.input, &truth, device)
+            }
+        };
         let mut rec = frame_record(&s, &dets);
         let k = seq_index.iter().position(|q| *q == s.sequence).unwrap_or_else(|| {
             seq_index.push(s.sequence.clone());

@@ -245,6 +245,17 @@ impl Spagnn {
         self.forecast(cfg, out.features, dets)
     }
 
+    /// The second stage alone on given boxes (BEV frame, at most [`MAX_ACTORS`] kept), each returned as a
+    /// detection of score 1: the forecasts this model makes when its detector is replaced by `boxes` (the
+    /// ground truth, say), with the features the backbone computes from `input`.
+    pub fn infer_on_boxes(&self, cfg: &SpagnnConfig, input: &SampleInput, boxes: &[BevBox], device: &Device) -> Vec<DetectionForecast> {
+        crate::compute::on_pool(|| {
+            let (lidar, map) = Self::input_tensors(cfg, &[input], device);
+            let out = self.header(lidar, map);
+            self.forecast(cfg, out.features, boxes.iter().map(|&bbox| Detection { score: 1.0, bbox }).collect())
+        })
+    }
+
     /// The top-k candidates of a one-sample header output.
     fn candidates(anchors: &Anchors, out: &HeaderOutput, top_k: usize) -> Vec<Detection> {
         let logits: Vec<f32> = out.logits.clone().into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
