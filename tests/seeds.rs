@@ -1,6 +1,6 @@
 //! `deploy/seeds/`, the seed array of the Table III second stages that Slurm and Kubernetes run: the task index
 //! maps to every (variant, seed) once, seed-major; bad indices are refused in words; a task trains, snapshots,
-//! averages and validates (the tiny preset on a real SUMO set), a second run of a finished task changes nothing,
+//! averages and validates (the tiny preset on a real SUMO set; on its detections and on the true boxes), a second run of a finished task changes nothing,
 //! the seed reaches the model, and `compare.sh` groups the seeds every variant finished, the others named.
 
 use std::collections::BTreeSet;
@@ -116,6 +116,14 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
         assert!(commands.contains(&format!("--seed {s}")) && commands.contains(&format!("--variant {v}")), "{commands}");
         assert!(!work.join(format!("snapshots/s{s}/{v}")).exists(), "snapshots kept after the validation");
         assert!(!work.join(format!("val/s{s}/{v}.tmp")).exists() && !work.join(format!("models/s{s}/{v}.tmp")).exists());
+        // The same mean validated on the ground-truth boxes beside it: every label forecast once, at score 1.
+        let oracle = work.join(format!("val_oracle/s{s}/{v}"));
+        assert!(!work.join(format!("val_oracle/s{s}/{v}.tmp")).exists());
+        let (detected, truth) = (read_json(&val.join("validation.json")), read_json(&oracle.join("validation.json")));
+        assert_eq!((detected["oracle_boxes"].as_bool(), truth["oracle_boxes"].as_bool()), (Some(false), Some(true)), "{detected} {truth}");
+        assert_eq!(detected["model_sha256"], truth["model_sha256"], "the two validations are of other models");
+        let ap = read_json(&oracle.join("metrics.json"))["detection"]["ap"]["0.7"].as_f64();
+        assert_eq!(ap, Some(1.0), "AP 0.7 on the true boxes of {v}, seed {s}");
     }
     let sha = |s: u32| read_json(&work.join(format!("models/s{s}/mlp/state.json")))["model_sha256"].clone();
     assert_ne!(sha(0), sha(1), "seeds 0 and 1 trained the same weights");
@@ -125,6 +133,25 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     let err = String::from_utf8_lossy(&again.stderr);
     assert!(!err.contains("train:") && !err.contains("average:") && !err.contains("validate"), "{err}");
     assert_eq!(fs::read(work.join("val/s1/spagnn/frames.jsonl")).expect("frames"), before);
+    // Its oracle validation lost alone (a task of the array before it had them, say): only that is redone, from
+    // the kept mean, to the same bytes; with ORACLE_BOXES=0 a task neither needs nor makes it.
+    let oracle_before = fs::read(work.join("val_oracle/s1/spagnn/frames.jsonl")).expect("frames");
+    fs::remove_dir_all(work.join("val_oracle/s1/spagnn")).expect("rm");
+    let mut no_oracle = env.to_vec();
+    no_oracle.push(("ORACLE_BOXES", "0".to_string()));
+    let out = ok(bash("run_task.sh", &["3"], &no_oracle), "task 3 without oracle boxes");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("validate") && !work.join("val_oracle/s1/spagnn").exists(), "{err}");
+    let out = ok(bash("run_task.sh", &["3"], &env), "task 3 with its oracle validation lost");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("train:") && !err.contains("average:") && err.matches(" val frames of ").count() == 1, "{err}");
+    assert!(err.contains("--oracle-boxes: the second stage"), "{err}");
+    assert_eq!(fs::read(work.join("val_oracle/s1/spagnn/frames.jsonl")).expect("frames"), oracle_before);
+    assert_eq!(fs::read(work.join("val/s1/spagnn/frames.jsonl")).expect("frames"), before);
+    let mut bad = env.to_vec();
+    bad.push(("ORACLE_BOXES", "yes".to_string()));
+    let out = bash("run_task.sh", &["3"], &bad);
+    assert!(out.status.code() == Some(2) && String::from_utf8_lossy(&out.stderr).contains("ORACLE_BOXES='yes' is not 0 or 1"), "{out:?}");
     // Its mean and validation lost, with the snapshots gone and the run past them: refused in words, not retrained
     // from a later state. Redone from nothing: the same weights and frames, byte for byte.
     let mlp0 = fs::read(work.join("val/s0/mlp/frames.jsonl")).expect("frames");
@@ -177,6 +204,20 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
         assert!(members.len() == 2 && members[0].ends_with(&format!("s0/{v}/frames.jsonl")) && members[1].ends_with(&format!("s1/{v}/frames.jsonl")), "{members:?}");
     }
     assert_eq!(report["comparisons"][0]["runs_drawn"], "paired", "{}", report["comparisons"][0]);
+    // BOXES=oracle groups the validations on the ground-truth boxes instead; another value is refused.
+    let mut oracle_env = env.to_vec();
+    oracle_env.push(("BOXES", "oracle".to_string()));
+    let out = dir.join("compare_oracle");
+    ok(bash("compare.sh", &[out.to_str().expect("utf-8"), "--block-frames", "1"], &oracle_env), "compare.sh, BOXES=oracle");
+    let report = read_json(&out.join("compare.json"));
+    for r in report["runs"].as_array().expect("runs") {
+        let members = r["members"].as_array().expect("members");
+        assert!(members.len() == 2 && members.iter().all(|m| m["frames_jsonl"].as_str().is_some_and(|p| p.contains("/val_oracle/s"))), "{members:?}");
+    }
+    oracle_env.pop();
+    oracle_env.push(("BOXES", "true".to_string()));
+    let out = bash("compare.sh", &[dir.join("compare_bad").to_str().expect("utf-8")], &oracle_env);
+    assert!(out.status.code() == Some(2) && String::from_utf8_lossy(&out.stderr).contains("BOXES='true' is neither detected nor oracle"), "{out:?}");
     // A seed one variant has not finished is left out, and said.
     fs::remove_dir_all(work.join("val/s1/spagnn")).expect("rm");
     let c = ok(bash("compare.sh", &[dir.join("compare1").to_str().expect("utf-8"), "--block-frames", "1"], &env), "compare.sh with a seed missing");

@@ -2,7 +2,9 @@
 # One task of a seed array of the Table III second stages (models/README.md, "Two training seeds"): task K trains
 # variant K % V with `train --seed FIRST_SEED + K / V` (V variants; seed-major, so the first V tasks finish a whole
 # seed), on the shipped backbone frozen, snapshots every SNAP_EVERY iterations from SNAP_FROM to ITERATIONS,
-# averages them (`harness average`) and validates the mean on seeds 2 and 3 (12 scenes). Every step resumes: a finished snapshot, mean or
+# averages them (`harness average`) and validates the mean on seeds 2 and 3 (12 scenes), once on its own detections
+# (WORK/val) and once on the ground-truth boxes (`validate --oracle-boxes`, WORK/val_oracle: the second stage
+# without the detector's misses, false positives and box errors). Every step resumes: a finished snapshot, mean or
 # validation is skipped, a half-trained run continues with `--resume`, and a validation lands by rename, so a
 # retried or preempted task (Slurm --requeue, a Kubernetes pod restart) redoes only what is missing.
 #
@@ -15,7 +17,7 @@
 #   VARIANTS="spagnn mlp mlp_rroi gnn gnn_global_boxes gnn_relative_boxes"  SEEDS=20  FIRST_SEED=0
 #   ITERATIONS=12000 SNAP_FROM=8000 SNAP_EVERY=250 SCHEDULE=1000,2000 PRESET=cpu BACKBONE=models/spagnn_cpu
 #   TRAIN_DATA="--data $DATA/sumo64_ul --extra-data ..." TRAIN_ARGS="--turn-deg 45 --turn-fraction 0.5"
-#   VAL_DATA=$DATA/sumo64_val23 VAL_ARGS="--val-frames 7200"
+#   VAL_DATA=$DATA/sumo64_val23 VAL_ARGS="--val-frames 7200"  ORACLE_BOXES=1 (0: no validation on the true boxes)
 # BACKBONE="" trains the whole model from scratch instead of a second stage on a frozen backbone. KEEP_SNAPSHOTS=1
 # keeps the snapshots after the validation (to average another range later); by default they are removed.
 #
@@ -51,6 +53,8 @@ ITERATIONS=${ITERATIONS:-12000}
 SNAP_FROM=${SNAP_FROM:-8000}
 SNAP_EVERY=${SNAP_EVERY:-250}
 BACKBONE=${BACKBONE-models/spagnn_cpu}
+ORACLE_BOXES=${ORACLE_BOXES:-1}
+[[ $ORACLE_BOXES =~ ^[01]$ ]] || die "ORACLE_BOXES='$ORACLE_BOXES' is not 0 or 1"
 for x in ITERATIONS SNAP_FROM SNAP_EVERY; do [[ ${!x} =~ ^[1-9][0-9]*$ ]] || die "$x='${!x}' is not a positive integer"; done
 [ "$SNAP_FROM" -lt "$ITERATIONS" ] || die "SNAP_FROM=$SNAP_FROM must be below ITERATIONS=$ITERATIONS (the mean needs two snapshots)"
 snapshots=$(seq "$SNAP_FROM" "$SNAP_EVERY" "$ITERATIONS")
@@ -75,6 +79,7 @@ run=$WORK/runs/s$seed/$v
 snaps=$WORK/snapshots/s$seed/$v
 mean=$WORK/models/s$seed/$v
 val=$WORK/val/s$seed/$v
+oval=$WORK/val_oracle/s$seed/$v
 mkdir -p "$WORK/locks"
 exec 9> "$WORK/locks/s$seed-$v.lock"
 flock 9
@@ -100,7 +105,10 @@ run_child() {
 }
 iteration_of() { grep -m1 -o '"iteration": *[0-9]*' "$1/state.json" | grep -o '[0-9]*$'; }
 
-if [ ! -e "$val/frames.jsonl" ]; then
+need_mean=0
+[ -e "$val/frames.jsonl" ] || need_mean=1
+[ "$ORACLE_BOXES" = 0 ] || [ -e "$oval/frames.jsonl" ] || need_mean=1
+if [ $need_mean -eq 1 ]; then
   if [ ! -e "$mean/model.bpk" ]; then
     list=()
     for it in $snapshots; do
@@ -134,9 +142,18 @@ if [ ! -e "$val/frames.jsonl" ]; then
     run_child "$H" average "${list[@]}" --out "$mean.tmp"
     mv "$mean.tmp" "$mean"
   fi
-  rm -rf "$val.tmp"
-  run_child "$H" validate --checkpoint "$mean" --data "$VAL_DATA" ${val_args[@]+"${val_args[@]}"} --out "$val.tmp"
-  mv "$val.tmp" "$val"
+  if [ ! -e "$val/frames.jsonl" ]; then
+    rm -rf "$val.tmp"
+    mkdir -p "$(dirname "$val")"
+    run_child "$H" validate --checkpoint "$mean" --data "$VAL_DATA" ${val_args[@]+"${val_args[@]}"} --out "$val.tmp"
+    mv "$val.tmp" "$val"
+  fi
+  if [ "$ORACLE_BOXES" = 1 ] && [ ! -e "$oval/frames.jsonl" ]; then
+    rm -rf "$oval.tmp"
+    mkdir -p "$(dirname "$oval")"
+    run_child "$H" validate --checkpoint "$mean" --data "$VAL_DATA" ${val_args[@]+"${val_args[@]}"} --oracle-boxes --out "$oval.tmp"
+    mv "$oval.tmp" "$oval"
+  fi
 fi
 [ "${KEEP_SNAPSHOTS:-0}" = 1 ] || rm -rf "$snaps"
-echo "task $K: done, $val/metrics.json"
+if [ "$ORACLE_BOXES" = 1 ]; then echo "task $K: done, $val/metrics.json and $oval/metrics.json"; else echo "task $K: done, $val/metrics.json"; fi
