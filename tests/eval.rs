@@ -69,6 +69,18 @@ fn eval_writes_metrics_and_plots_and_is_reproducible() {
     let again = dir.join("again.json");
     ok(harness(&["eval", "--frames", frames.to_str().expect("utf-8"), "--out", again.to_str().expect("utf-8"), "--no-plots"]), "eval again");
     assert_eq!(fs::read(dir.join("metrics.json")).expect("a"), fs::read(&again).expect("b"));
+    // The baseline over 1 s instead (the paper's ten sweeps): frames 10-29 have that history, the rest are left out.
+    let lag = dir.join("lag1");
+    fs::create_dir_all(&lag).expect("mkdir");
+    ok(harness(&["eval", "--frames", frames.to_str().expect("utf-8"), "--out", lag.join("metrics.json").to_str().expect("utf-8"), "--cv-lag", "1.0"]), "eval --cv-lag 1.0");
+    let s: serde_json::Value = serde_json::from_slice(&fs::read(lag.join("forecast_by_speed.json")).expect("forecast_by_speed.json")).expect("JSON");
+    assert_eq!((s["all"]["pairs_1s"].as_u64(), s["without_history"].as_u64(), s["cv_lag_s"].as_f64()), (Some(40), Some(20), Some(1.0)), "{s}");
+    for bad in ["0", "-0.5", "nan"] {
+        let out = harness(&["eval", "--frames", frames.to_str().expect("utf-8"), "--out", lag.join("bad.json").to_str().expect("utf-8"), &format!("--cv-lag={bad}")]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("expected a positive number of seconds"), "--cv-lag {bad}: {err}");
+        assert!(!lag.join("bad.json").exists(), "--cv-lag {bad} wrote metrics");
+    }
 }
 
 fn expect_eval_failure(name: &str, text: &str, phrases: &[&str]) {

@@ -26,6 +26,10 @@ pub struct EvalArgs {
     /// Write metrics.json only: no plots, no `forecast_by_speed.json`, no `box_errors.json`.
     #[arg(long)]
     no_plots: bool,
+    /// Seconds between the two boxes that `forecast_by_speed.json`'s constant-velocity baseline differences (0.5:
+    /// the cpu grid's five sweeps; 1.0: the paper's ten). A multiple of the frame interval.
+    #[arg(long, default_value_t = metrics::CV_LAG_S)]
+    cv_lag: f64,
 }
 
 /// Recall targets of the collision-against-recall plot.
@@ -36,10 +40,13 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     if !(a.recall > 0.0 && a.recall <= 1.0) {
         bail!("--recall {}: expected a fraction in (0, 1]", a.recall);
     }
+    if !(a.cv_lag.is_finite() && a.cv_lag > 0.0) {
+        bail!("--cv-lag {}: expected a positive number of seconds", a.cv_lag);
+    }
     let out = a.out.clone().unwrap_or_else(|| folder_of(&a.frames).join("metrics.json"));
     let (frames, report) = eval_to(&a.frames, a.recall, &out, !a.no_plots)?;
     if !a.no_plots {
-        println!("{}", write_by_speed(&frames, &report, folder_of(&out))?);
+        println!("{}", write_by_speed(&frames, &report, folder_of(&out), a.cv_lag)?);
         println!("{}", crate::cmd_train::write_box_errors(&frames, &report, folder_of(&out))?);
     }
     Ok(())
@@ -52,10 +59,10 @@ fn folder_of(file: &Path) -> &Path {
 
 /// Writes `forecast_by_speed.json` and `l2_by_speed.png` into `dir`: the forecast error of `report`'s operating
 /// point by true speed beside the constant-velocity extrapolation of the same detections
-/// ([`metrics::forecast_by_speed`]). Returns the table it also makes, in Markdown.
-pub fn write_by_speed(frames: &[FrameRecord], report: &MetricsReport, dir: &Path) -> Result<String> {
+/// ([`metrics::forecast_by_speed`]), its boxes `cv_lag_s` apart. Returns the table it also makes, in Markdown.
+pub fn write_by_speed(frames: &[FrameRecord], report: &MetricsReport, dir: &Path, cv_lag_s: f64) -> Result<String> {
     let matching = metrics::match_frames(frames, report.operating_point.iou);
-    let by_speed = metrics::forecast_by_speed(frames, &matching, report.operating_point.score_threshold);
+    let by_speed = metrics::forecast_by_speed(frames, &matching, report.operating_point.score_threshold, cv_lag_s);
     for (name, bytes) in [
         ("forecast_by_speed.json", to_json(&by_speed)?),
         ("l2_by_speed.png", render_chart(&speed_chart(&by_speed)).map_err(anyhow::Error::msg)?),
@@ -147,7 +154,7 @@ pub fn plots(frames: &[FrameRecord], report: &MetricsReport, cfg: &EvalConfig) -
 /// Forecast error by true speed as a Markdown table, the forecast beside constant velocity of its own boxes.
 fn speed_table(r: &metrics::ForecastBySpeed) -> String {
     let mut t = String::from(
-        "| true speed (m/s) | pairs 1 s / 3 s | L2 1 s (cm): forecast / const. velocity | L2 3 s (cm): forecast / const. velocity | speed bias (m/s): forecast / const. velocity |\n|---|---|---|---|---|\n",
+        "| true speed (m/s) | pairs 1 s / 3 s | L2 1 s (cm): forecast / const. velocity | L2 3 s (cm): forecast / const. velocity | speed bias (m/s): forecast / const. velocity | forecast colliding 0-3 s (per mille) |\n|---|---|---|---|---|---|\n",
     );
     let range = |b: &metrics::SpeedBucket| match b.speed_below_mps {
         Some(h) => format!("{}-{h}", b.speed_from_mps),
@@ -155,8 +162,8 @@ fn speed_table(r: &metrics::ForecastBySpeed) -> String {
     };
     for (name, b) in r.buckets.iter().map(|b| (range(b), b)).chain(std::iter::once(("all".to_string(), &r.all))) {
         t.push_str(&format!(
-            "| {name} | {} / {} | {:.0} / {:.0} | {:.0} / {:.0} | {:+.2} / {:+.2} |\n",
-            b.pairs_1s, b.pairs_3s, b.l2_1s_cm, b.cv_l2_1s_cm, b.l2_3s_cm, b.cv_l2_3s_cm, b.speed_bias_mps, b.cv_speed_bias_mps
+            "| {name} | {} / {} | {:.0} / {:.0} | {:.0} / {:.0} | {:+.2} / {:+.2} | {:.1} |\n",
+            b.pairs_1s, b.pairs_3s, b.l2_1s_cm, b.cv_l2_1s_cm, b.l2_3s_cm, b.cv_l2_3s_cm, b.speed_bias_mps, b.cv_speed_bias_mps, b.collision_3s_permille
         ));
     }
     t.push_str(&format!(

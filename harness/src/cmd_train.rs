@@ -205,7 +205,7 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     spagnn::checkpoint::write_atomic(&a.out.join("detection_by_points.json"), &crate::results::to_json(&buckets)?)?;
     println!("{}", points_table(&buckets));
     println!("{}", write_box_errors(&frames, &report, &a.out)?);
-    println!("{}", crate::cmd_eval::write_by_speed(&frames, &report, &a.out)?);
+    println!("{}", crate::cmd_eval::write_by_speed(&frames, &report, &a.out, metrics::CV_LAG_S)?);
     let by_sequence = detection_by_sequence(&scored);
     spagnn::checkpoint::write_atomic(&a.out.join("detection_by_sequence.json"), &crate::results::to_json(&by_sequence)?)?;
     println!("{}", sequence_table(&by_sequence));
