@@ -100,6 +100,59 @@ fn the_model_overfits_two_recorded_frames() {
     assert_eq!(oracle_detections, labelled_actors, "one oracle detection per labelled actor");
     let provenance: serde_json::Value = serde_json::from_slice(&fs::read(oracle.join("validation.json")).expect("validation.json")).expect("JSON");
     assert_eq!(provenance["oracle_boxes"], serde_json::Value::Bool(true));
+    // --baseline: const-velocity and oracle on the same ground-truth boxes, without a checkpoint, over 16
+    // consecutive frames so that the truth 1 s later is in the file for the first six.
+    let window = dir.join("window.txt");
+    fs::write(&window, (100..116).map(|f| format!("dense_grid_s0011_{f:06}")).collect::<Vec<_>>().join("\n")).expect("write ids");
+    let baseline = |name: &str| {
+        let out = dir.join(format!("val_{name}"));
+        ok(harness(&["validate", "--baseline", name, "--data", set.to_str().expect("utf-8"), "--val-ids", window.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]), name);
+        out
+    };
+    let (cv, truth) = (baseline("const-velocity"), baseline("oracle"));
+    let metrics_of = |d: &std::path::Path| -> serde_json::Value { serde_json::from_slice(&fs::read(d.join("metrics.json")).expect("metrics.json")).expect("JSON") };
+    let t = metrics_of(&truth);
+    assert_eq!(t["detection"]["ap"]["0.7"].as_f64(), Some(1.0), "{t}");
+    assert!(t["forecast"]["l2_cm"]["1s"].as_f64().expect("L2 1 s") < 0.01, "the oracle's forecasts are not the truth: {t}");
+    assert_eq!(t["collision_permille"]["0-3s"].as_f64(), Some(0.0), "the ground truth collides: {t}");
+    let p: serde_json::Value = serde_json::from_slice(&fs::read(cv.join("validation.json")).expect("validation.json")).expect("JSON");
+    assert!(p["baseline"] == "const-velocity" && p["oracle_boxes"] == true && p.get("checkpoint").is_none(), "{p}");
+    // const-velocity: each 1 s forecast is its box moved along its heading by ten times the distance its actor
+    // covered since the frame before, read from the frames' own world-frame ground truth.
+    let cv_frames = frames(&cv);
+    let (mut checked, mut moving) = (0, 0);
+    for (before, now) in cv_frames.iter().zip(&cv_frames[1..]) {
+        for d in now["detections"].as_array().expect("detections") {
+            let (bx, by, h) = (f(&d["box"]["x"]), f(&d["box"]["y"]), f(&d["box"]["heading"]));
+            let actor = now["actors"].as_array().expect("actors").iter().find(|a| (f(&a["box"]["x"]) - bx).hypot(f(&a["box"]["y"]) - by) < 1e-3).expect("the detection is an actor's box");
+            let Some(prev) = before["actors"].as_array().expect("actors").iter().find(|a| a["id"] == actor["id"]) else { continue };
+            let v = (f(&actor["box"]["x"]) - f(&prev["box"]["x"])).hypot(f(&actor["box"]["y"]) - f(&prev["box"]["y"])) / 0.1;
+            let s = &d["forecast"][9];
+            assert_eq!(f(&s["t"]), 1.0);
+            let gap = (f(&s["mu_x"]) - (bx + h.cos() * v)).hypot(f(&s["mu_y"]) - (by + h.sin() * v));
+            assert!(gap < 1e-3, "const-velocity 1 s forecast {gap} m off the box moved at {v} m/s: {s}");
+            checked += 1;
+            moving += usize::from(v > 1.0);
+        }
+    }
+    assert!(checked >= 10 && moving >= 1, "{checked} forecasts checked, {moving} of moving actors");
+    // The two share their frames and boxes: `harness compare` pairs them.
+    let c = dir.join("compare_baselines");
+    ok(harness(&["compare", "--run", &format!("cv={}", cv.display()), "--run", &format!("oracle={}", truth.display()), "--block-frames", "1", "--out", c.to_str().expect("utf-8")]), "compare the baselines");
+    // A checkpoint and a baseline, or neither, or an unknown baseline: refused in words, nothing written.
+    for (args, phrase) in [
+        (vec!["--baseline", "oracle", "--checkpoint", model.to_str().expect("utf-8")], "cannot be used with"),
+        (vec![], "--checkpoint"),
+        (vec!["--baseline", "psychic"], "invalid value 'psychic'"),
+    ] {
+        let out_dir = dir.join("val_refused");
+        let mut all = vec!["validate", "--data", set.to_str().expect("utf-8"), "--val-ids", window.to_str().expect("utf-8"), "--out", out_dir.to_str().expect("utf-8")];
+        all.extend(args.iter().copied());
+        let out = harness(&all);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(phrase), "{args:?}: {err}");
+        assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
+    }
     // The set has no val split: refused in words.
     let none = harness(&["validate", "--checkpoint", model.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--out", dir.join("val2").to_str().expect("utf-8")]);
     assert!(!none.status.success() && String::from_utf8_lossy(&none.stderr).contains("no frames to score"), "{}", String::from_utf8_lossy(&none.stderr));

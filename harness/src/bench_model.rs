@@ -49,7 +49,7 @@ fn sample(cfg: &SpagnnConfig, actors: usize) -> TrainSample {
     let map = (0..i.map_channels * plane).map(|_| f32::from(u8::from(rng.random_bool(0.5)))).collect();
     let actors = fixed_boxes(cfg, actors)
         .into_iter()
-        .map(|b| ActorTarget { bbox: b, future: vec![Some([b.x, b.y, b.heading]); cfg.future_steps] })
+        .map(|b| ActorTarget { bbox: b, future: vec![Some([b.x, b.y, b.heading]); cfg.future_steps], speed_mps: Some(0.0) })
         .collect();
     TrainSample { input: SampleInput { lidar, map }, actors }
 }

@@ -130,9 +130,9 @@ fn parse_loss_weights(s: &str) -> Result<[f32; 3]> {
 /// `harness validate` arguments.
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
-    /// The checkpoint folder (made by `harness train`).
-    #[arg(long)]
-    checkpoint: PathBuf,
+    /// The checkpoint folder (made by `harness train`); or `--baseline`.
+    #[arg(long, required_unless_present = "baseline")]
+    checkpoint: Option<PathBuf>,
     /// A `generate` set on the checkpoint's grid (any LiDAR: a 64-beam model on a 32-beam set is fine).
     #[arg(long)]
     data: PathBuf,
@@ -155,6 +155,37 @@ pub struct ValidateArgs {
     /// then 1 by construction; the forecasts and collisions are the model's own.
     #[arg(long)]
     oracle_boxes: bool,
+    /// Score a baseline instead of a checkpoint, on the same ground-truth boxes as `--oracle-boxes` (so that
+    /// `harness compare` pairs it with a model's `--oracle-boxes` run): `const-velocity` moves each box along its
+    /// heading at its true speed, `oracle` takes its true future. Named as what they are, measured beside the
+    /// model.
+    #[arg(long, value_enum, conflicts_with_all = ["checkpoint", "oracle_boxes", "backend"])]
+    baseline: Option<TruthBaseline>,
+}
+
+/// `validate --baseline`: the predictors that need no model, on a training set's ground truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TruthBaseline {
+    /// Straight-line future at the true speed along the heading.
+    ConstVelocity,
+    /// The true future.
+    Oracle,
+}
+
+impl TruthBaseline {
+    fn baseline(self) -> crate::predictors::Baseline {
+        match self {
+            TruthBaseline::ConstVelocity => crate::predictors::Baseline::ConstVelocity,
+            TruthBaseline::Oracle => crate::predictors::Baseline::Oracle,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            TruthBaseline::ConstVelocity => "const-velocity",
+            TruthBaseline::Oracle => "oracle",
+        }
+    }
 }
 
 /// `harness validate`: scores a checkpoint on a training set's held-out frames, as `train` validates.
@@ -163,9 +194,6 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
         bail!("--val-frames 0: nothing to score");
     }
     let set = TrainSet::open(&a.data)?;
-    let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
-    let loaded = spagnn::checkpoint::load(&a.checkpoint, &device, false).with_context(|| format!("loading the checkpoint {}", a.checkpoint.display()))?;
-    loaded.config.check_input(&set.input).with_context(|| format!("checkpoint {} on {}", a.checkpoint.display(), a.data.display()))?;
     let ids = match &a.val_ids {
         Some(f) => read_ids(f)?,
         None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| has_labels(&a.data, id)),
@@ -173,12 +201,27 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     if ids.is_empty() {
         bail!("{}: no frames to score (the val split is empty)", a.data.display());
     }
-    eprintln!("validate: {} on {} val frames of {} ({compute} backend)", a.checkpoint.display(), ids.len(), a.data.display());
-    let boxes = if a.oracle_boxes { Boxes::Oracle } else { Boxes::Detected };
-    if a.oracle_boxes {
-        eprintln!("validate: --oracle-boxes: the second stage reads the ground-truth boxes, not the detections");
-    }
-    let (report, scored) = validate_detailed(&loaded.model, &loaded.config, &set, &ids, boxes, &device)?;
+    let (report, scored, provenance) = match (&a.checkpoint, a.baseline) {
+        (Some(checkpoint), None) => {
+            let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
+            let loaded = spagnn::checkpoint::load(checkpoint, &device, false).with_context(|| format!("loading the checkpoint {}", checkpoint.display()))?;
+            loaded.config.check_input(&set.input).with_context(|| format!("checkpoint {} on {}", checkpoint.display(), a.data.display()))?;
+            eprintln!("validate: {} on {} val frames of {} ({compute} backend)", checkpoint.display(), ids.len(), a.data.display());
+            let boxes = if a.oracle_boxes { Boxes::Oracle } else { Boxes::Detected };
+            if a.oracle_boxes {
+                eprintln!("validate: --oracle-boxes: the second stage reads the ground-truth boxes, not the detections");
+            }
+            let (report, scored) = validate_detailed(&loaded.model, &loaded.config, &set, &ids, boxes, &device)?;
+            (report, scored, serde_json::json!({"checkpoint": checkpoint.display().to_string(), "model_sha256": loaded.model_sha256, "oracle_boxes": a.oracle_boxes}))
+        }
+        (None, Some(b)) => {
+            eprintln!("validate: the {} baseline on the ground-truth boxes of {} val frames of {}", b.name(), ids.len(), a.data.display());
+            let (report, scored) = score_frames(&set, &ids, |_, s| Ok(crate::predictors::predict_targets(b.baseline(), &s.sample.actors)))?;
+            (report, scored, serde_json::json!({"baseline": b.name(), "oracle_boxes": true}))
+        }
+        // clap requires one and refuses both.
+        _ => bail!("say --checkpoint DIR or --baseline const-velocity|oracle"),
+    };
     let frames: Vec<FrameRecord> = scored.iter().map(|s| s.record.clone()).collect();
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut jsonl = Vec::new();
@@ -190,16 +233,16 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     spagnn::checkpoint::write_atomic(&frames_path, &jsonl)?;
     // The report printed below is the one written: scored once, by validate() with train's configuration.
     crate::cmd_eval::write_report(&frames, &report, &EvalConfig::default(), &a.out.join("metrics.json"), true)?;
-    let provenance = serde_json::json!({
-        "checkpoint": a.checkpoint.display().to_string(),
-        "model_sha256": loaded.model_sha256,
-        "data": a.data.display().to_string(),
-        "data_manifest_sha256": file_sha256(&a.data.join("manifest.json"))?,
-        "validation_frames": ids.len(),
-        "oracle_boxes": a.oracle_boxes,
-        "first_id": ids.first(),
-        "last_id": ids.last(),
-    });
+    let mut provenance = provenance;
+    for (k, v) in [
+        ("data", serde_json::json!(a.data.display().to_string())),
+        ("data_manifest_sha256", serde_json::json!(file_sha256(&a.data.join("manifest.json"))?)),
+        ("validation_frames", serde_json::json!(ids.len())),
+        ("first_id", serde_json::json!(ids.first())),
+        ("last_id", serde_json::json!(ids.last())),
+    ] {
+        provenance[k] = v;
+    }
     spagnn::checkpoint::write_atomic(&a.out.join("validation.json"), &crate::results::to_json(&provenance)?)?;
     let buckets = metrics::detection_by_points(&frames, &metrics::POINTS_BUCKETS);
     spagnn::checkpoint::write_atomic(&a.out.join("detection_by_points.json"), &crate::results::to_json(&buckets)?)?;
@@ -510,11 +553,8 @@ pub enum Boxes {
 
 /// [`validate`], keeping each frame's sequence and which actors lie wholly inside the grid.
 pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids: &[String], boxes: Boxes, device: &spagnn::Device) -> Result<(metrics::MetricsReport, Vec<ScoredFrame>)> {
-    let mut scored = Vec::with_capacity(ids.len());
-    let mut seq_index: Vec<String> = Vec::new();
-    for id in ids {
-        let s = set.load(id)?;
-        let dets = match boxes {
+    score_frames(set, ids, |id, s| {
+        Ok(match boxes {
             Boxes::Detected => {
                 let turned: Vec<(spagnn::SampleInput, f32)> = test_time_turns(cfg).into_iter().map(|(load, back)| set.load_turned(id, load).map(|t| (t.sample.input, back))).collect::<Result<_>>()?;
                 model.infer_views(cfg, &s.sample.input, &turned, device)
@@ -523,7 +563,18 @@ pub fn validate_detailed(model: &Spagnn, cfg: &SpagnnConfig, set: &TrainSet, ids
                 let truth: Vec<spagnn::BevBox> = s.sample.actors.iter().map(|a| a.bbox).collect();
                 model.infer_on_boxes(cfg, &s.sample.input, &truth, device)
             }
-        };
+        })
+    })
+}
+
+/// The frames `ids` of `set`, each with the detections and forecasts `forecast` makes of its loaded sample (in
+/// the sample's BEV frame), as world-frame records in frame order, and their report.
+fn score_frames(set: &TrainSet, ids: &[String], mut forecast: impl FnMut(&str, &LoadedSample) -> Result<Vec<spagnn::DetectionForecast>>) -> Result<(metrics::MetricsReport, Vec<ScoredFrame>)> {
+    let mut scored = Vec::with_capacity(ids.len());
+    let mut seq_index: Vec<String> = Vec::new();
+    for id in ids {
+        let s = set.load(id)?;
+        let dets = forecast(id, &s)?;
         let mut rec = frame_record(&s, &dets);
         let k = seq_index.iter().position(|q| *q == s.sequence).unwrap_or_else(|| {
             seq_index.push(s.sequence.clone());

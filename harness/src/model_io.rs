@@ -321,7 +321,13 @@ fn parse_tracks_where(tracks: &serde_json::Value, world_from_lidar: &Rigid2, tar
                 .and_then(serde_json::Value::as_array)
                 .map(|f| f.iter().map(|p| Some([num(p, "x").ok()? as f32, num(p, "y").ok()? as f32, num(p, "heading").ok()? as f32])).collect())
                 .unwrap_or_default();
-            targets.push(ActorTarget { bbox: BevBox { x: x as f32, y: y as f32, heading: heading as f32, length: length as f32, width: width as f32 }, future });
+            // The last entry of `past` is the centre 0.1 s ago, in the current LiDAR frame as the box is.
+            let speed_mps = a
+                .get("past")
+                .and_then(serde_json::Value::as_array)
+                .and_then(|p| p.last())
+                .and_then(|p| Some(((num(p, "x").ok()? - x).hypot(num(p, "y").ok()? - y) / 0.1) as f32));
+            targets.push(ActorTarget { bbox: BevBox { x: x as f32, y: y as f32, heading: heading as f32, length: length as f32, width: width as f32 }, future, speed_mps });
         }
     }
     Ok((targets, records))
@@ -348,7 +354,7 @@ mod tests {
     }
 
     fn target(x: f32, y: f32, heading: f32) -> ActorTarget {
-        ActorTarget { bbox: BevBox { x, y, heading, length: 4.5, width: 1.8 }, future: vec![Some([x + 1.0, y, heading]), None] }
+        ActorTarget { bbox: BevBox { x, y, heading, length: 4.5, width: 1.8 }, future: vec![Some([x + 1.0, y, heading]), None], speed_mps: Some(10.0) }
     }
 
     #[test]

@@ -173,6 +173,49 @@ pub fn predict(predictor: Baseline, frames: &[SceneFrame], k: usize, points: &[u
         .collect()
 }
 
+/// The baselines on a training set's sample (`harness validate --baseline`): each target's ground-truth box as a
+/// detection of score 1 with the baseline's forecast, in the sample's BEV frame, so that the frames match a
+/// model's `validate --oracle-boxes` run box for box. `const-velocity` moves the box along its heading at its
+/// speed (0 where unknown, as in a sequence's first frame) with [`predict`]'s law; `oracle` takes the true
+/// future, ending where it is unknown, with its tight law.
+pub fn predict_targets(baseline: Baseline, targets: &[spagnn::ActorTarget]) -> Vec<spagnn::DetectionForecast> {
+    targets
+        .iter()
+        .map(|a| {
+            let b = a.bbox;
+            let speed = f64::from(a.speed_mps.unwrap_or(0.0));
+            let heading = f64::from(b.heading);
+            let forecast = (1..=STEPS)
+                .map_while(|s| {
+                    let t = s as f64 * DT_S;
+                    let (mu_x, mu_y, eta, sigma_x, sigma_y, rho, kappa) = match baseline {
+                        Baseline::ConstVelocity => {
+                            let (along, cross, kappa) = cv_law(t);
+                            let (sx, sy, rho) = world_law(heading, along, cross);
+                            (f64::from(b.x) + heading.cos() * speed * t, f64::from(b.y) + heading.sin() * speed * t, heading, sx, sy, rho, kappa)
+                        }
+                        Baseline::Oracle => {
+                            let [x, y, h] = (*a.future.get(s - 1)?)?;
+                            (f64::from(x), f64::from(y), f64::from(h), 0.05, 0.05, 0.0, 1000.0)
+                        }
+                    };
+                    Some(spagnn::ForecastStep {
+                        t: t as f32,
+                        mu_x: mu_x as f32,
+                        mu_y: mu_y as f32,
+                        sigma_x: sigma_x as f32,
+                        sigma_y: sigma_y as f32,
+                        rho: rho as f32,
+                        eta: eta as f32,
+                        kappa: kappa as f32,
+                    })
+                })
+                .collect();
+            spagnn::DetectionForecast { detection: spagnn::Detection { score: 1.0, bbox: b }, forecast }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -44,7 +44,7 @@ fn run() {
         .collect();
     let s = TrainSample {
         input: SampleInput { lidar, map },
-        actors: boxes.iter().map(|b| ActorTarget { bbox: *b, future: vec![Some([b.x, b.y, b.heading]); cfg.future_steps] }).collect(),
+        actors: boxes.iter().map(|b| ActorTarget { bbox: *b, future: vec![Some([b.x, b.y, b.heading]); cfg.future_steps], speed_mps: Some(0.0) }).collect(),
     };
     let tracked = ["train", "adam", "burn-adam"].contains(&part);
     let device = if tracked { Device::flex().autodiff() } else { Device::flex() };

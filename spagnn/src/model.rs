@@ -31,6 +31,9 @@ pub struct ActorTarget {
     pub bbox: BevBox,
     /// Its centre and heading at t + 0.1 s ... (one per forecast step; `None` where unknown).
     pub future: Vec<Option<[f32; 3]>>,
+    /// Its speed now, m/s: the distance its centre covered over the last 0.1 s (`None` where unknown, as in a
+    /// sequence's first frame). Not a model input; the truth baselines of `harness validate --baseline` read it.
+    pub speed_mps: Option<f32>,
 }
 
 /// A training sample.
@@ -394,7 +397,7 @@ mod tests {
     #[test]
     fn targets_are_in_the_node_frame() {
         let b = BevBox { x: 1.0, y: 1.0, heading: std::f32::consts::FRAC_PI_2, length: 4.0, width: 2.0 };
-        let actor = ActorTarget { bbox: b, future: vec![Some([1.0, 3.0, 2.0]), None] };
+        let actor = ActorTarget { bbox: b, future: vec![Some([1.0, 3.0, 2.0]), None], speed_mps: None };
         let (t, m, valid) = trajectory_targets(&[b], &[Some(0)], &[actor], 2);
         assert_eq!(valid, 1);
         assert_eq!(m, vec![1.0, 0.0]);

@@ -227,7 +227,7 @@ mod tests {
         }
         let bbox = BevBox { x: 1.0, y: 0.0, heading: 0.0, length: 4.5, width: 1.8 };
         let future = (1..=30).map(|k| Some([1.0 + future_x * k as f32 * 0.1, 0.0, 0.0])).collect();
-        TrainSample { input: SampleInput { lidar, map: vec![0.0; i.map_channels * plane] }, actors: vec![ActorTarget { bbox, future }] }
+        TrainSample { input: SampleInput { lidar, map: vec![0.0; i.map_channels * plane] }, actors: vec![ActorTarget { bbox, future, speed_mps: None }] }
     }
 
     fn tmp(name: &str) -> std::path::PathBuf {

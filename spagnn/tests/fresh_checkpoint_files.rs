@@ -23,7 +23,7 @@ fn sample() -> TrainSample {
     }
     let bbox = BevBox { x: 1.0, y: 0.0, heading: 0.0, length: 4.5, width: 1.8 };
     let future = (1..=30).map(|k| Some([1.0 + 5.0 * k as f32 * 0.1, 0.0, 0.0])).collect();
-    TrainSample { input: SampleInput { lidar, map: vec![0.0; i.map_channels * plane] }, actors: vec![ActorTarget { bbox, future }] }
+    TrainSample { input: SampleInput { lidar, map: vec![0.0; i.map_channels * plane] }, actors: vec![ActorTarget { bbox, future, speed_mps: None }] }
 }
 
 /// A fresh tiny model, one training step, saved; the three files read back.
