@@ -210,10 +210,15 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     let out = dir.join("compare_oracle");
     ok(bash("compare.sh", &[out.to_str().expect("utf-8"), "--block-frames", "1"], &oracle_env), "compare.sh, BOXES=oracle");
     let report = read_json(&out.join("compare.json"));
-    for r in report["runs"].as_array().expect("runs") {
+    let runs = report["runs"].as_array().expect("runs");
+    let labels: Vec<_> = runs.iter().map(|r| r["label"].as_str().expect("label")).collect();
+    assert_eq!(labels, ["MLP", "SpAGNN", "const-velocity"], "the baseline on the same boxes joins them");
+    for r in &runs[..2] {
         let members = r["members"].as_array().expect("members");
         assert!(members.len() == 2 && members.iter().all(|m| m["frames_jsonl"].as_str().is_some_and(|p| p.contains("/val_oracle/s"))), "{members:?}");
     }
+    let cv = read_json(&work.join("val_oracle/const_velocity/validation.json"));
+    assert_eq!(cv["baseline"], "const-velocity", "{cv}");
     oracle_env.pop();
     oracle_env.push(("BOXES", "true".to_string()));
     let out = bash("compare.sh", &[dir.join("compare_bad").to_str().expect("utf-8")], &oracle_env);

@@ -3,7 +3,9 @@
 # Only the seeds that every variant has finished are used, so the k-th run of every group shares its training seed
 # (the pairing's premise); the seeds left out are named. Usage: compare.sh OUT_DIR [extra harness compare args]
 # Settings: HARNESS, WORK, VARIANTS as in run_task.sh; BOXES=detected (the default: WORK/val, each model on its
-# own detections) or BOXES=oracle (WORK/val_oracle, the second stages on the ground-truth boxes).
+# own detections) or BOXES=oracle (WORK/val_oracle, the second stages on the ground-truth boxes; with it, the
+# const-velocity baseline on the same boxes, `validate --baseline const-velocity` of run_task.sh's VAL_DATA and
+# VAL_ARGS, is made once into WORK/val_oracle/const_velocity and compared too; CV_BASELINE=0 leaves it out).
 set -euo pipefail
 die() { echo "compare.sh: $*" >&2; exit 2; }
 [ $# -ge 1 ] || die "usage: compare.sh OUT_DIR [harness compare arguments]"
@@ -33,4 +35,14 @@ for v in "${variants[@]}"; do
   for d in "${complete[@]}"; do dirs="$dirs${dirs:+,}$V/$d/$v"; done
   runs+=(--run "${label[$v]:-$v}=$dirs")
 done
+if [ "$V" = "$WORK/val_oracle" ] && [ "${CV_BASELINE:-1}" = 1 ]; then
+  cv=$V/const_velocity
+  if [ ! -e "$cv/frames.jsonl" ]; then
+    read -r -a val_args <<< "${VAL_ARGS---val-frames 7200}"
+    rm -rf "$cv.tmp"
+    "$H" validate --baseline const-velocity --data "${VAL_DATA:-${DATA:-data}/sumo64_val23}" ${val_args[@]+"${val_args[@]}"} --out "$cv.tmp"
+    mv "$cv.tmp" "$cv"
+  fi
+  runs+=(--run "const-velocity=$cv")
+fi
 "$H" compare "${runs[@]}" --paired-seeds --out "$out" "$@"
