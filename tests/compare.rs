@@ -78,6 +78,26 @@ fn compare_separates_a_uniformly_better_run_and_is_reproducible() {
     let first = fs::read(out.join("compare.json")).expect("compare.json");
     ok(harness(&args), "compare again");
     assert_eq!(first, fs::read(out.join("compare.json")).expect("compare.json"));
+    // --true-speed: both cars drive at 10 m/s, so 5-15 keeps every pair (the same -35 cm) and 15- none.
+    let speed = |range: &str, name: &str| {
+        let o = dir.join(name);
+        ok(harness(&["compare", "--run", &good, "--run", &format!("worse={bad}"), "--true-speed", range, "--out", o.to_str().expect("utf-8")]), range);
+        let r: serde_json::Value = serde_json::from_slice(&fs::read(o.join("compare.json")).expect("compare.json")).expect("JSON");
+        (r, fs::read_to_string(o.join("compare.md")).expect("md"))
+    };
+    let (r, md) = speed("5-15", "at_10");
+    assert_eq!(r["true_speed"], json!({"from_mps": 5.0, "below_mps": 15.0}), "{r}");
+    assert!((r["comparisons"][0]["statistics"][1]["diff"].as_f64().expect("diff") + 35.0).abs() < 1e-6, "{r}");
+    assert_eq!(r["comparisons"][0]["statistics"][1]["items_a"], 6 * 20);
+    assert!(md.contains("true speed over the next second is 5 to 15 m/s"), "{md}");
+    let (r, _) = speed("15-", "fast");
+    let l2 = &r["comparisons"][0]["statistics"][1];
+    assert!(l2["items_a"] == 0 && l2["diff"] == 0.0 && r["true_speed"]["below_mps"].is_null(), "{r}");
+    for bad_range in ["10", "10-5", "-1-3", "x-"] {
+        let o = harness(&["compare", "--run", &good, "--run", &bad, &format!("--true-speed={bad_range}")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("expected LO-HI or LO-"), "{bad_range}: {err}");
+    }
     let reseeded = ok(harness(&["compare", "--run", &good, "--run", &bad, "--seed", "3"]), "compare --seed 3");
     assert_ne!(String::from_utf8_lossy(&reseeded.stdout), stdout);
 }

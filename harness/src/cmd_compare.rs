@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use metrics::{BootstrapConfig, Comparison, FrameRecord, RunDraws, RunItems, Statistic, blocks, compare_groups, run_items};
+use metrics::{BootstrapConfig, Comparison, FrameRecord, RunDraws, RunItems, SpeedRange, Statistic, blocks, compare_groups, run_items_at_speed};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -59,9 +59,27 @@ pub struct CompareArgs {
     /// Seed of the resampling (the same seed gives the same intervals).
     #[arg(long, default_value_t = BootstrapConfig::default().seed)]
     seed: u64,
+    /// Only the actors whose true speed over the next second lies in LO-HI m/s (`LO-` for no upper bound; the
+    /// buckets of `forecast_by_speed.json`, e.g. `0-0.5` for those standing, `5-10`, `25-`): L2 over their pairs,
+    /// collisions over their own trajectories (the detections matched to them), every trajectory still a partner.
+    /// Where in the traffic one forecaster collides more than another.
+    #[arg(long, value_parser = parse_speed_range)]
+    true_speed: Option<SpeedRange>,
     /// Folder to write compare.json, compare.md and compare.png into (created if missing).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// `LO-HI` or `LO-`, m/s: 0 <= LO < HI, both finite.
+fn parse_speed_range(s: &str) -> Result<SpeedRange, String> {
+    let bad = || format!("'{s}': expected LO-HI or LO- in m/s, 0 <= LO < HI (e.g. 0-0.5, 5-10, 25-)");
+    let (lo, hi) = s.split_once('-').ok_or_else(bad)?;
+    let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+    let hi: Option<f64> = if hi.trim().is_empty() { None } else { Some(hi.trim().parse().map_err(|_| bad())?) };
+    if !(lo.is_finite() && lo >= 0.0) || hi.is_some_and(|h| !(h.is_finite() && h > lo)) {
+        return Err(bad());
+    }
+    Ok(SpeedRange { from_mps: lo, below_mps: hi })
 }
 
 /// One run as `compare.json` lists it: its own values over all of its items.
@@ -112,6 +130,8 @@ struct PairRow {
 struct CompareReport {
     recall: f64,
     bootstrap: BootstrapConfig,
+    /// `--true-speed`: the actors the statistics are restricted to (`null`: all).
+    true_speed: Option<SpeedRange>,
     frames: usize,
     blocks: usize,
     reference: String,
@@ -228,6 +248,17 @@ fn markdown(r: &CompareReport) -> String {
         r.bootstrap.seed,
         100.0 * r.recall
     ));
+    if let Some(v) = r.true_speed {
+        let range = match v.below_mps {
+            Some(b) => format!("{} to {} m/s", v.from_mps, b),
+            None => format!("{} m/s or more", v.from_mps),
+        };
+        md.push_str(&format!(
+            "Only the actors whose true speed over the next second is {range} (`--true-speed`): L2 over their pairs, \
+             collisions over the trajectories of the detections matched to them, every trajectory of the frame still \
+             a partner.\n\n"
+        ));
+    }
     if r.runs.iter().any(|g| g.members.len() > 1) {
         md.push_str(
             "A label with several runs (one forecaster trained with several seeds) is a group: its value is the mean \
@@ -336,7 +367,7 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
         .map(|&(label, sets)| -> Result<RunItems> {
             let frames = join_sets(sets)?;
             let names = sets.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
-            let items = run_items(&frames, a.recall).with_context(|| format!("scoring run `{label}` ({names})"))?;
+            let items = run_items_at_speed(&frames, a.recall, a.true_speed).with_context(|| format!("scoring run `{label}` ({names})"))?;
             eprintln!("  {label}: {} frames, {} matched", items.num_frames(), items.num_matched());
             Ok(items)
         })
@@ -401,6 +432,7 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     let report = CompareReport {
         recall: a.recall,
         bootstrap: cfg,
+        true_speed: a.true_speed,
         frames: frames.len(),
         blocks: blocks(frames, cfg.block_frames).1,
         reference: specs[reference].0.clone(),

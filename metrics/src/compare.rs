@@ -18,6 +18,11 @@
 //!   pooled definition. The interval is the 2.5th and 97.5th percentile of A - B over the resamples, and
 //!   `p_a_lower` the share of resamples in which A is below B.
 //!
+//! - [`run_items_at_speed`] restricts both to the actors whose true speed over the next second lies in a range
+//!   (the buckets of [`crate::forecast_by_speed`]): L2 over their pairs, and collisions over their own
+//!   trajectories (true positives at the operating point), every trajectory of the frame still a partner. Where in
+//!   the traffic one forecaster collides more than another, with an interval.
+//!
 //! Sums run in frame, then A's detection order, so the same inputs and seed give the same bits.
 
 use std::collections::HashMap;
@@ -26,10 +31,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::collision::{FrameCollisions, collision_counts};
+use crate::collision::{COLLISION_HORIZONS_S, FrameCollisions, collision_counts, first_collision_times};
 use crate::error::MetricsError;
-use crate::forecast::forecast_pairs;
-use crate::matching::match_frames;
+use crate::forecast::{forecast_pairs, frame_at};
+use crate::matching::{MatchOutcome, match_frames};
 use crate::precision_recall::{operating_point, pr_curve};
 use crate::records::FrameRecord;
 use crate::report::OPERATING_IOU;
@@ -139,24 +144,81 @@ impl RunItems {
     }
 }
 
+/// A range of true speeds, m/s: `[from_mps, below_mps)`, `below_mps` `None` for no upper bound.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpeedRange {
+    /// Lowest speed in the range.
+    pub from_mps: f64,
+    /// One past the highest (`None`: open).
+    pub below_mps: Option<f64>,
+}
+
+impl SpeedRange {
+    /// Whether `v` lies in the range.
+    pub fn contains(&self, v: f64) -> bool {
+        v >= self.from_mps && self.below_mps.is_none_or(|b| v < b)
+    }
+}
+
 /// Validates `frames` and takes its items at the operating point of target `recall` (IoU 0.5), as `evaluate`.
 pub fn run_items(frames: &[FrameRecord], recall: f64) -> Result<RunItems, MetricsError> {
+    run_items_at_speed(frames, recall, None)
+}
+
+/// [`run_items`], restricted with `speed` to the actors whose true speed over the next second (the distance
+/// their centre covers, as [`crate::forecast_by_speed`] buckets them) lies in the range: the L2 pairs of those
+/// actors that have a truth 1 s later, and per frame the trajectories of the detections matched to them (true
+/// positives at the operating point) with their collisions against every trajectory of the frame. `None` is
+/// [`run_items`].
+pub fn run_items_at_speed(frames: &[FrameRecord], recall: f64, speed: Option<SpeedRange>) -> Result<RunItems, MetricsError> {
     validate(frames)?;
     if !(recall > 0.0 && recall <= 1.0) {
         return Err(MetricsError::InvalidConfig { field: "recall", value: recall, expected: "a fraction in (0, 1]" });
     }
     let matching = match_frames(frames, OPERATING_IOU);
     let op = operating_point(&pr_curve(frames, &matching), recall);
+    // The actor's speed over the next second, where the truth then is known.
+    let speed_of = |f: usize, actor: usize| {
+        let now = &frames[f].actors[actor];
+        let later = frame_at(frames, frames[f].t + 1.0)?.actors.iter().find(|a| a.id == now.id)?;
+        Some((later.bbox.x - now.bbox.x).hypot(later.bbox.y - now.bbox.y))
+    };
+    let in_range = |f: usize, actor: usize| speed.is_none_or(|r| speed_of(f, actor).is_some_and(|v| r.contains(v)));
     let pairs = forecast_pairs(frames, &matching, op.score_threshold)
         .into_iter()
+        .filter(|p| in_range(p.frame, p.actor))
         .map(|p| (p.frame, p.actor, [p.l2_cm[1], p.l2_cm[2]]))
         .collect();
+    let collisions = match speed {
+        None => collision_counts(frames, op.score_threshold),
+        Some(_) => {
+            let [h1, h3] = COLLISION_HORIZONS_S;
+            frames
+                .iter()
+                .enumerate()
+                .map(|(f, frame)| {
+                    let outcomes = &matching.outcomes[f];
+                    let mut c = FrameCollisions::default();
+                    for t in first_collision_times(&frame.detections, op.score_threshold, h3) {
+                        let MatchOutcome::TruePositive { actor } = outcomes[t.detection] else { continue };
+                        if !in_range(f, actor) {
+                            continue;
+                        }
+                        c.trajectories += 1;
+                        c.colliding_1s += usize::from(t.first_collision_s.is_some_and(|s| s <= h1 + 1e-9));
+                        c.colliding_3s += usize::from(t.first_collision_s.is_some());
+                    }
+                    c
+                })
+                .collect()
+        }
+    };
     Ok(RunItems {
         frames: frames.iter().map(|f| f.frame).collect(),
         actor_ids: frames.iter().map(|f| f.actors.iter().map(|a| a.id.clone()).collect()).collect(),
         truth: frames.iter().map(truth_digest).collect(),
         pairs,
-        collisions: collision_counts(frames, op.score_threshold),
+        collisions,
         score_threshold: op.score_threshold,
         achieved_recall: op.achieved_recall,
     })
@@ -497,6 +559,38 @@ mod tests {
         assert!(close(va[1], ma.forecast.l2_cm.at_3s) && va[3] == ma.collision_permille.within_3s, "{va:?}");
         // One actor per frame: no collisions anywhere, and every frame's detection is a trajectory.
         assert_eq!((c[3].a, c[3].b, c[3].items_a), (0.0, 0.0, 240));
+    }
+
+    #[test]
+    fn a_speed_range_keeps_its_actors_pairs_and_trajectories() {
+        // A car standing at x = 0 and one closing on it from behind at 12 m/s, both detected exactly, each forecast
+        // at its true velocity: the moving car's forecast runs into the standing one's, so every collision has
+        // one trajectory in each range.
+        let frames: Vec<FrameRecord> = (0..40)
+            .map(|n| {
+                let t = n as f64 * 0.1;
+                let xm = -30.0 + 12.0 * t;
+                let det = |x: f64, v: f64| DetectionRecord { score: 0.9, bbox: car(x, 0.0), gt_id: None, forecast: (1..=30).map(|k| step(k as f64 * 0.1, x + v * k as f64 * 0.1, 0.0)).collect() };
+                frame(n, vec![actor("s", car(0.0, 0.0), 40), actor("m", car(xm, 0.0), 40)], vec![det(0.0, 0.0), det(xm, 12.0)])
+            })
+            .collect();
+        let at = |from: f64, below: Option<f64>| run_items_at_speed(&frames, 0.8, Some(SpeedRange { from_mps: from, below_mps: below })).unwrap();
+        let (standing, closing, fast, all) = (at(0.0, Some(0.5)), at(10.0, Some(15.0)), at(20.0, None), run_items(&frames, 0.8).unwrap());
+        // Frames 0-29 have the truth 1 s later: 30 pairs and 30 trajectories in each range, none at 20+ m/s.
+        for (r, actor) in [(&standing, 0), (&closing, 1)] {
+            assert_eq!(r.num_matched(), 30);
+            assert!(r.pairs.iter().all(|p| p.1 == actor), "{:?}", r.pairs);
+            assert_eq!(r.collisions.iter().map(|c| c.trajectories).sum::<usize>(), 30);
+        }
+        assert_eq!((fast.num_matched(), fast.collisions.iter().map(|c| c.trajectories).sum::<usize>()), (0, 0));
+        assert_eq!(fast.values(), [0.0; 4]);
+        // Each collision is the closing car's into the standing one: as many in each range, every one of them
+        // also counted by the whole run; the frames stay the whole run's (same frame checks).
+        let colliding = |r: &RunItems| r.collisions.iter().map(|c| c.colliding_3s).sum::<usize>();
+        assert!(colliding(&standing) > 0 && colliding(&standing) == colliding(&closing), "{} {}", colliding(&standing), colliding(&closing));
+        assert!(colliding(&standing) + colliding(&closing) <= colliding(&all));
+        assert_eq!((standing.num_frames(), standing.truth.clone()), (all.num_frames(), all.truth.clone()));
+        assert!(compare(&standing, &all, &BootstrapConfig { block_frames: 10, ..BootstrapConfig::default() }).is_ok());
     }
 
     #[test]
