@@ -123,6 +123,27 @@ fn world_law(heading: f64, along: f64, cross: f64) -> (f64, f64, f64) {
     (sx, sy, (sxy / (sx * sy)).clamp(-0.999, 0.999))
 }
 
+/// Step `s` (1-based, at `s x 0.1` s) of a baseline's forecast from the pose `now` (x, y, heading) at `speed`:
+/// const-velocity along the heading with [`cv_law`]; the oracle at `future()` (`None`: unknown, which ends the
+/// forecast) with its tight law. One law for the closed loop ([`predict`]) and `validate --baseline`
+/// ([`predict_targets`]).
+fn baseline_step(baseline: Baseline, s: usize, now: [f64; 3], speed: f64, future: impl FnOnce() -> Option<[f64; 3]>) -> Option<ForecastStep> {
+    let t = s as f64 * DT_S;
+    let t_rounded = (t * 10.0).round() / 10.0;
+    let [x, y, heading] = now;
+    Some(match baseline {
+        Baseline::ConstVelocity => {
+            let (along, cross, kappa) = cv_law(t);
+            let (sigma_x, sigma_y, rho) = world_law(heading, along, cross);
+            ForecastStep { t: t_rounded, mu_x: x + heading.cos() * speed * t, mu_y: y + heading.sin() * speed * t, sigma_x, sigma_y, rho, eta: heading, kappa }
+        }
+        Baseline::Oracle => {
+            let [fx, fy, fh] = future()?;
+            ForecastStep { t: t_rounded, mu_x: fx, mu_y: fy, sigma_x: 0.05, sigma_y: 0.05, rho: 0.0, eta: fh, kappa: 1000.0 }
+        }
+    })
+}
+
 /// Detections with forecasts for `frames[k]`, seen actors only (`points[i] >= 1` for `frames[k].actors[i]`).
 /// `frames` must reach 3 s past `k` for the oracle (absent futures end its forecast early).
 pub fn predict(predictor: Baseline, frames: &[SceneFrame], k: usize, points: &[u32]) -> Vec<DetectionRecord> {
@@ -139,33 +160,8 @@ pub fn predict(predictor: Baseline, frames: &[SceneFrame], k: usize, points: &[u
             let b = &a.bbox;
             let forecast = (1..=STEPS)
                 .map_while(|s| {
-                    let t = s as f64 * DT_S;
-                    match predictor {
-                        Baseline::ConstVelocity => {
-                            let (along, cross, kappa) = cv_law(t);
-                            let (sigma_x, sigma_y, rho) = world_law(b.heading, along, cross);
-                            Some(ForecastStep {
-                                t: (t * 10.0).round() / 10.0,
-                                mu_x: b.x + b.heading.cos() * a.speed * t,
-                                mu_y: b.y + b.heading.sin() * a.speed * t,
-                                sigma_x,
-                                sigma_y,
-                                rho,
-                                eta: b.heading,
-                                kappa,
-                            })
-                        }
-                        Baseline::Oracle => future[s - 1].get(a.id.as_str()).map(|f| ForecastStep {
-                            t: (t * 10.0).round() / 10.0,
-                            mu_x: f.bbox.x,
-                            mu_y: f.bbox.y,
-                            sigma_x: 0.05,
-                            sigma_y: 0.05,
-                            rho: 0.0,
-                            eta: f.bbox.heading,
-                            kappa: 1000.0,
-                        }),
-                    }
+                    let future = || future[s - 1].get(a.id.as_str()).map(|f| [f.bbox.x, f.bbox.y, f.bbox.heading]);
+                    baseline_step(predictor, s, [b.x, b.y, b.heading], a.speed, future)
                 })
                 .collect();
             DetectionRecord { score: 1.0, bbox: box_record(a), gt_id: Some(a.id.clone()), forecast }
@@ -183,31 +179,20 @@ pub fn predict_targets(baseline: Baseline, targets: &[spagnn::ActorTarget]) -> V
         .iter()
         .map(|a| {
             let b = a.bbox;
-            let speed = f64::from(a.speed_mps.unwrap_or(0.0));
-            let heading = f64::from(b.heading);
+            let now = [b.x, b.y, b.heading].map(f64::from);
             let forecast = (1..=STEPS)
                 .map_while(|s| {
-                    let t = s as f64 * DT_S;
-                    let (mu_x, mu_y, eta, sigma_x, sigma_y, rho, kappa) = match baseline {
-                        Baseline::ConstVelocity => {
-                            let (along, cross, kappa) = cv_law(t);
-                            let (sx, sy, rho) = world_law(heading, along, cross);
-                            (f64::from(b.x) + heading.cos() * speed * t, f64::from(b.y) + heading.sin() * speed * t, heading, sx, sy, rho, kappa)
-                        }
-                        Baseline::Oracle => {
-                            let [x, y, h] = (*a.future.get(s - 1)?)?;
-                            (f64::from(x), f64::from(y), f64::from(h), 0.05, 0.05, 0.0, 1000.0)
-                        }
-                    };
+                    let future = || a.future.get(s - 1).copied().flatten().map(|p| p.map(f64::from));
+                    let f = baseline_step(baseline, s, now, f64::from(a.speed_mps.unwrap_or(0.0)), future)?;
                     Some(spagnn::ForecastStep {
-                        t: t as f32,
-                        mu_x: mu_x as f32,
-                        mu_y: mu_y as f32,
-                        sigma_x: sigma_x as f32,
-                        sigma_y: sigma_y as f32,
-                        rho: rho as f32,
-                        eta: eta as f32,
-                        kappa: kappa as f32,
+                        t: f.t as f32,
+                        mu_x: f.mu_x as f32,
+                        mu_y: f.mu_y as f32,
+                        sigma_x: f.sigma_x as f32,
+                        sigma_y: f.sigma_y as f32,
+                        rho: f.rho as f32,
+                        eta: f.eta as f32,
+                        kappa: f.kappa as f32,
                     })
                 })
                 .collect();
