@@ -76,6 +76,56 @@ print(len(ids), labels)
     assert!(stderr.contains("was made with LiDAR hdl32"), "{stderr}");
 }
 
+#[test]
+fn half_precision_points_are_the_float32_points_rounded_at_half_the_bytes() {
+    let dir = scratch("generate_f16");
+    let (single, half) = (dir.join("f32"), dir.join("f16"));
+    let args = |out: &std::path::Path, points: &str| -> Vec<String> {
+        ["generate", "--scenario", "unprotected_left", "--seeds", "7", "--frames", "6", "--points", points, "--out", out.to_str().expect("utf-8")].map(String::from).to_vec()
+    };
+    let run = |a: Vec<String>| harness(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    ok(run(args(&single, "f32")), "generate f32");
+    ok(run(args(&half, "f16")), "generate f16");
+    // The marker and manifest say f16; the f32 set's say nothing (older sets keep their bytes).
+    let m16: serde_json::Value = serde_json::from_slice(&fs::read(half.join("manifest.json")).expect("manifest")).expect("json");
+    assert_eq!(m16["sequences"][0]["points"], "f16", "{m16}");
+    let m32 = fs::read_to_string(single.join("manifest.json")).expect("manifest");
+    assert!(!m32.contains("\"points\""), "{m32}");
+    // Labels, tracks and maps are the same bytes; the points are the f32 points rounded to nearest, in numpy.
+    for sub in ["labels/unprotected_left_s0007_000005.txt", "tracks/unprotected_left_s0007_000005.json", "maps/unprotected_left_s0007_000005.npy"] {
+        assert_eq!(fs::read(single.join(sub)).expect("f32 file"), fs::read(half.join(sub)).expect("f16 file"), "{sub}");
+    }
+    let setup = ok(harness(&["setup"]), "setup");
+    let paths: serde_json::Value = serde_json::from_slice(&setup.stdout).expect("setup JSON");
+    let check = r#"
+import sys, numpy as np, pathlib
+a, b = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2])
+ratio = []
+for f in sorted((a / "points").glob("*.npy")):
+    p32, p16 = np.load(f), np.load(b / "points" / f.name)
+    assert p32.dtype == np.float32 and p16.dtype == np.float16 and p16.shape == p32.shape, (f.name, p16.dtype)
+    assert (p32.astype(np.float16) == p16).all(), f.name
+    err = np.abs(p16.astype(np.float32) - p32)[:, :3].max(axis=1)
+    r = np.hypot(p32[:, 0], p32[:, 1])
+    assert (err[r < 64] <= 0.016).all() and (err[r < 32] <= 0.008).all(), (f.name, err.max())
+    ratio.append((b / "points" / f.name).stat().st_size / f.stat().st_size)
+print(len(ratio), max(ratio))
+"#;
+    let out = Command::new(paths["python"].as_str().expect("python")).args(["-c", check]).arg(&single).arg(&half).output().expect("run python");
+    assert!(out.status.success(), "numpy check failed: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let (files, ratio): (usize, f64) = text.split_once(' ').map(|(a, b)| (a.parse().expect("count"), b.trim().parse().expect("ratio"))).expect("output");
+    assert!(files == 6 && ratio < 0.51, "{text}");
+    // The other precision into a finished set is refused, not mixed.
+    let mixed = run(args(&half, "f32"));
+    let stderr = String::from_utf8_lossy(&mixed.stderr);
+    assert_eq!(mixed.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("points f16"), "{stderr}");
+    let bad = run(args(&dir.join("bad"), "f8"));
+    assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+    assert!(!dir.join("bad").exists());
+}
+
 fn expect_refusal(name: &str, extra: &[&str], phrase: &str) {
     let dir = scratch(name);
     let set = dir.join("set");

@@ -10,7 +10,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use scene::{EgoCommand, SceneFrame};
-use sensor_sim::dataset::{DatasetDir, SequenceInfo, sample_id, sequence_name};
+use sensor_sim::dataset::{DatasetDir, PointPrecision, SequenceInfo, sample_id, sequence_name};
 use sensor_sim::{BevGrid, EgoFromLidar, FlatGround, LidarProfile, MAP_CHANNELS, MapRasterizer, SweepHistory, cast_sweep, frame_labels, openpcdet_class};
 use traffic::ScenarioSpec;
 
@@ -41,6 +41,15 @@ pub struct GenerateArgs {
     /// Sequences generated at once, each in its own process.
     #[arg(long, default_value_t = 2)]
     jobs: usize,
+    /// How points are stored: `f32` (DESIGN.md's float32, what OpenPCDet reads as is) or `f16` (half the
+    /// points' bytes, ~40 % of the set's; within 8 mm at 16-32 m, 16 mm at 32-64 m; the loader widens it).
+    #[arg(long, default_value = "f32", value_parser = ["f32", "f16"])]
+    points: String,
+}
+
+/// `--points f32|f16`.
+fn precision(name: &str) -> PointPrecision {
+    if name == "f16" { PointPrecision::F16 } else { PointPrecision::F32 }
 }
 
 /// Arguments of the hidden `harness generate-sequence` (one sequence, run by `generate` in a child process).
@@ -58,6 +67,8 @@ pub struct SequenceArgs {
     grid: String,
     #[arg(long)]
     out: PathBuf,
+    #[arg(long, default_value = "f32", value_parser = ["f32", "f16"])]
+    points: String,
 }
 
 /// Parses `1-20`, `1,2,5`, `1-3,7`.
@@ -110,12 +121,13 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
     // A set holds one profile and one grid: a sequence finished earlier with other settings is refused, not mixed.
     for s in &specs {
         for &seed in &seeds {
-            if let Some(done) = dir.done_info(&sequence_name(&s.name, seed))?.filter(|d| d.lidar != profile.name || d.grid != grid) {
+            if let Some(done) = dir.done_info(&sequence_name(&s.name, seed))?.filter(|d| d.lidar != profile.name || d.grid != grid || d.points != precision(&a.points)) {
                 bail!(
-                    "--out {}: sequence {} was made with LiDAR {} and its own grid; use the same --lidar/--grid or another --out",
+                    "--out {}: sequence {} was made with LiDAR {}, points {} and its own grid; use the same --lidar/--grid/--points or another --out",
                     a.out.display(),
                     done.name,
-                    done.lidar
+                    done.lidar,
+                    done.points.name()
                 );
             }
         }
@@ -137,7 +149,7 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
         for (scenario, seed) in batch {
             let scenario_arg = specs.iter().find(|s| &s.name == scenario).map(|s| s.dir.to_string_lossy().into_owned()).unwrap_or_else(|| scenario.clone());
             let child = Command::new(&exe)
-                .args(["generate-sequence", "--scenario", &scenario_arg, "--seed", &seed.to_string(), "--frames", &a.frames.to_string(), "--lidar", &a.lidar, "--grid", &a.grid])
+                .args(["generate-sequence", "--scenario", &scenario_arg, "--seed", &seed.to_string(), "--frames", &a.frames.to_string(), "--lidar", &a.lidar, "--grid", &a.grid, "--points", &a.points])
                 .arg("--out")
                 .arg(&a.out)
                 .stdin(Stdio::null())
@@ -219,7 +231,7 @@ pub fn generate_sequence(a: &SequenceArgs) -> Result<()> {
         let raster = rasterizer.rasterize(&grid, frame.ego.pose(), &mount, &frame.signals)?;
         let points = history.current().map(|s| s.points.as_slice()).unwrap_or_default();
         let id = sample_id(&name, k as u64);
-        dir.write_frame(&id, points, &lines, &serde_json::to_vec(&labels)?, (&raster.shape, &raster.data))?;
+        dir.write_frame(&id, points, precision(&a.points), &lines, &serde_json::to_vec(&labels)?, (&raster.shape, &raster.data))?;
         let e = frame.ego.pose();
         let (sin, cos) = e.heading.sin_cos();
         poses.push([cos, -sin, 0.0, e.x, sin, cos, 0.0, e.y, 0.0, 0.0, 1.0, ground.0]);
@@ -229,7 +241,7 @@ pub fn generate_sequence(a: &SequenceArgs) -> Result<()> {
         bail!("{name}: the simulation produced no frame");
     }
     let split = if spec.seeds.contains(&a.seed) { "val" } else { "train" };
-    let info = SequenceInfo { name, scenario: spec.name.clone(), seed: a.seed, frames: labelled, split: split.into(), lidar: profile.name.clone(), grid };
+    let info = SequenceInfo { name, scenario: spec.name.clone(), seed: a.seed, frames: labelled, split: split.into(), lidar: profile.name.clone(), grid, points: precision(&a.points) };
     dir.finish_sequence(&info, &poses)?;
     Ok(())
 }

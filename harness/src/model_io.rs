@@ -425,9 +425,9 @@ mod tests {
             let tracks = serde_json::json!({"actors": [{"id": "a", "box": {"x": cx, "y": cy, "heading": 0.0, "dx": 4.5, "dy": 1.8},
                 "visible": true, "in_grid": true, "points": 3, "future": [{"x": cx, "y": cy, "heading": 0.0}]}]});
             let map = vec![0u8; map_shape.iter().product()];
-            dir.write_frame(&sensor_sim::dataset::sample_id("t_s0001", k as u64), &points, &[], &serde_json::to_vec(&tracks).unwrap(), (&map_shape, &map)).unwrap();
+            dir.write_frame(&sensor_sim::dataset::sample_id("t_s0001", k as u64), &points, sensor_sim::dataset::PointPrecision::F32, &[], &serde_json::to_vec(&tracks).unwrap(), (&map_shape, &map)).unwrap();
         }
-        let info = SequenceInfo { name: "t_s0001".into(), scenario: "t".into(), seed: 1, frames: 2, split: "train".into(), lidar: "hdl64".into(), grid: grid.clone() };
+        let info = SequenceInfo { name: "t_s0001".into(), scenario: "t".into(), seed: 1, frames: 2, split: "train".into(), lidar: "hdl64".into(), grid: grid.clone(), points: Default::default() };
         let poses: Vec<[f64; 12]> = egos.iter().map(|e| [e.heading.cos(), -e.heading.sin(), 0.0, e.x, e.heading.sin(), e.heading.cos(), 0.0, e.y, 0.0, 0.0, 1.0, 0.0]).collect();
         dir.finish_sequence(&info, &poses).unwrap();
         dir.write_manifest(serde_json::to_value(&profile).unwrap(), grid.clone(), &sensor_sim::MAP_CHANNELS).unwrap();

@@ -4,7 +4,8 @@
 //! ```text
 //! DIR/manifest.json             format version, scenarios, sequences, lidar profile, grid, map channels, counts
 //! DIR/ImageSets/{train,val}.txt sample ids `<seq>_<frame>`
-//! DIR/points/<id>.npy           float32 N x 4 (x, y, z, intensity), current LiDAR frame
+//! DIR/points/<id>.npy           float32 N x 4 (x, y, z, intensity), current LiDAR frame; float16 in a sequence
+//!                               made with `points: f16` (half the disk; the reader widens it to f32)
 //! DIR/labels/<id>.txt           "x y z dx dy dz heading Class" per visible actor in the grid (OpenPCDet custom)
 //! DIR/tracks/<id>.json          every actor: id, visibility, point counts, past 1 s and future 3 s poses
 //! DIR/maps/<id>.npy             uint8 C x H x W map raster, ego-centric
@@ -54,6 +55,35 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DatasetError> {
     })
 }
 
+/// How a sequence stores its points: float32 (the default, what OpenPCDet reads as is) or float16.
+///
+/// Half precision keeps 11 significant bits: a point at 16-32 m is within 8 mm of where it was cast, at 32-64 m
+/// within 16 mm, against the grid's 0.4 m voxels. It halves the points, 80 % of a set's bytes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PointPrecision {
+    /// `<f4`.
+    #[default]
+    F32,
+    /// `<f2`.
+    F16,
+}
+
+impl PointPrecision {
+    /// Whether this is the default (not written into markers and manifests, so older sets keep their bytes).
+    pub fn is_f32(&self) -> bool {
+        *self == Self::F32
+    }
+
+    /// `f32` / `f16`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::F32 => "f32",
+            Self::F16 => "f16",
+        }
+    }
+}
+
 /// One sequence (a scenario run with one seed) of the set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SequenceInfo {
@@ -71,6 +101,9 @@ pub struct SequenceInfo {
     pub lidar: String,
     /// The grid it was made with.
     pub grid: BevGrid,
+    /// How its points are stored (absent: f32).
+    #[serde(default, skip_serializing_if = "PointPrecision::is_f32")]
+    pub points: PointPrecision,
 }
 
 /// `manifest.json`.
@@ -152,11 +185,21 @@ impl DatasetDir {
         self.root.join("done").join(format!("{seq}.json")).is_file()
     }
 
-    /// Writes one frame's four files.
-    pub fn write_frame(&self, id: &str, points: &[[f32; 4]], label_lines: &[String], tracks_json: &[u8], map: (&[usize; 3], &[u8])) -> Result<(), DatasetError> {
+    /// Writes one frame's four files, the points at `precision`.
+    pub fn write_frame(&self, id: &str, points: &[[f32; 4]], precision: PointPrecision, label_lines: &[String], tracks_json: &[u8], map: (&[usize; 3], &[u8])) -> Result<(), DatasetError> {
         let flat: Vec<f32> = points.iter().flatten().copied().collect();
         let p = self.root.join("points").join(format!("{id}.npy"));
-        write_atomic(&p, &npy::encode(&[points.len(), 4], &flat).map_err(|e| file_err(&p, e))?)?;
+        let bytes = match precision {
+            PointPrecision::F32 => npy::encode(&[points.len(), 4], &flat),
+            PointPrecision::F16 => {
+                let half: Vec<half::f16> = flat.iter().map(|&v| half::f16::from_f32(v)).collect();
+                if let Some(i) = half.iter().position(|v| !v.is_finite()) {
+                    return Err(file_err(&p, format!("point {} value {} does not fit a float16 (|v| <= 65504)", i / 4, flat[i])));
+                }
+                npy::encode(&[points.len(), 4], &half)
+            }
+        };
+        write_atomic(&p, &bytes.map_err(|e| file_err(&p, e))?)?;
         let mut text = label_lines.join("\n");
         if !text.is_empty() {
             text.push('\n');
@@ -298,7 +341,7 @@ impl Dataset {
             fs::read(&p).map(|b| (p.clone(), b)).map_err(|e| file_err(&p, e))
         };
         let (pp, pb) = read("points", "npy")?;
-        let (shape, flat) = npy::decode::<f32>(&pb).map_err(|e| file_err(&pp, e))?;
+        let (shape, flat) = npy::decode_float(&pb).map_err(|e| file_err(&pp, e))?;
         if shape.len() != 2 || shape[1] != 4 {
             return Err(file_err(&pp, format!("shape {shape:?}, expected N x 4")));
         }
@@ -342,11 +385,11 @@ mod tests {
         let grid = BevGrid::cpu();
         let id = sample_id("x_s0001", 0);
         let map = vec![1u8; crate::raster::MAP_CHANNELS.len() * 2 * 3];
-        dir.write_frame(&id, &[[1.0, 2.0, 3.0, 0.5]], &["1.000 2.000 -1.000 4.500 1.800 1.500 0.1000 Vehicle".into()], b"{\"actors\": []}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect("frame");
+        dir.write_frame(&id, &[[1.0, 2.0, 3.0, 0.5]], PointPrecision::F32, &["1.000 2.000 -1.000 4.500 1.800 1.500 0.1000 Vehicle".into()], b"{\"actors\": []}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect("frame");
         // Not finished: no sequence listed.
         let m = dir.write_manifest(serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
         assert!(m.sequences.is_empty() && m.counts.train == 0);
-        let info = SequenceInfo { name: "x_s0001".into(), scenario: "x".into(), seed: 1, frames: 1, split: "train".into(), lidar: "hdl64".into(), grid };
+        let info = SequenceInfo { name: "x_s0001".into(), scenario: "x".into(), seed: 1, frames: 1, split: "train".into(), lidar: "hdl64".into(), grid, points: PointPrecision::F32 };
         dir.finish_sequence(&info, &[[1.0, 0.0, 0.0, 10.0, 0.0, 1.0, 0.0, 20.0, 0.0, 0.0, 1.0, 1.8]]).expect("finish");
         assert!(dir.is_done("x_s0001"));
         dir.write_manifest(serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
@@ -357,6 +400,25 @@ mod tests {
         assert_eq!(s.points, vec![[1.0, 2.0, 3.0, 0.5]]);
         assert_eq!(s.labels[0].values[3], 4.5);
         assert_eq!(s.map_shape, vec![crate::raster::MAP_CHANNELS.len(), 2, 3]);
+        // The default precision is not written: a marker reads as it did before the field existed.
+        let marker = fs::read_to_string(root.join("done/x_s0001.json")).expect("marker");
+        assert!(!marker.contains("points"), "{marker}");
+        // Half precision: half the bytes, read back within 2^-11 relative, and a value beyond float16 refused.
+        let id16 = sample_id("x_s0001", 1);
+        let pts = [[33.337f32, -19.91, 1.234, 0.71], [0.05, 2.5, -0.3, 1.0]];
+        dir.write_frame(&id16, &pts, PointPrecision::F16, &[], b"{\"actors\": []}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect("f16 frame");
+        let s16 = set.sample(&id16).expect("f16 sample");
+        for (a, b) in pts.iter().flatten().zip(s16.points.iter().flatten()) {
+            assert!((a - b).abs() <= a.abs() / 2048.0, "{a} -> {b}");
+        }
+        assert_ne!(s16.points, pts.to_vec());
+        let size = |i: &str| fs::metadata(root.join("points").join(format!("{i}.npy"))).expect("size").len();
+        dir.write_frame(&id16, &pts, PointPrecision::F32, &[], b"{}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect("f32 frame");
+        let f32_bytes = size(&id16);
+        dir.write_frame(&id16, &pts, PointPrecision::F16, &[], b"{}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect("f16 frame");
+        assert_eq!(f32_bytes - size(&id16), 16, "8 values, 2 bytes fewer each");
+        let err = dir.write_frame(&id16, &[[70000.0, 0.0, 0.0, 0.0]], PointPrecision::F16, &[], b"{}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect_err("too far").to_string();
+        assert!(err.contains("float16") && err.contains("70000"), "{err}");
         let _ = fs::remove_dir_all(&root);
     }
 }

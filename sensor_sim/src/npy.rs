@@ -1,4 +1,4 @@
-//! NumPy `.npy` files (format 1.0): `<f4` (points), `|u1` (map rasters) and `<i4` (ids). C order only. The reader checks magic, version, header fields, shape and length.
+//! NumPy `.npy` files (format 1.0): `<f4` or `<f2` (points), `|u1` (map rasters) and `<i4` (ids). C order only. The reader checks magic, version, header fields, shape and length.
 
 use std::io::{Read, Write};
 
@@ -36,6 +36,17 @@ impl NpyElement for f32 {
     }
     fn read_le(b: &[u8]) -> Self {
         f32::from_le_bytes([b[0], b[1], b[2], b[3]])
+    }
+}
+
+impl NpyElement for half::f16 {
+    const DESCR: &'static str = "<f2";
+    const SIZE: usize = 2;
+    fn write_le(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+    fn read_le(b: &[u8]) -> Self {
+        half::f16::from_le_bytes([b[0], b[1]])
     }
 }
 
@@ -133,6 +144,17 @@ pub fn decode<T: NpyElement>(bytes: &[u8]) -> Result<(Vec<usize>, Vec<T>), NpyEr
     Ok((shape, data.chunks_exact(T::SIZE).map(T::read_le).collect()))
 }
 
+/// Decodes a float array stored as `<f4` or `<f2` (the two point precisions of a training set), widened to f32.
+pub fn decode_float(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f32>), NpyError> {
+    match decode::<f32>(bytes) {
+        Err(NpyError::Header(m)) if m.starts_with("dtype '<f2'") => {
+            let (shape, data) = decode::<half::f16>(bytes)?;
+            Ok((shape, data.into_iter().map(f32::from).collect()))
+        }
+        other => other,
+    }
+}
+
 /// Reads a whole .npy from a reader.
 pub fn read<T: NpyElement>(r: &mut impl Read) -> Result<(Vec<usize>, Vec<T>), NpyError> {
     let mut bytes = Vec::new();
@@ -155,6 +177,23 @@ mod tests {
         let raster = vec![0u8, 1, 1, 0, 1, 0];
         assert_eq!(decode::<u8>(&encode(&[1, 2, 3], &raster).expect("u8")).expect("decode"), (vec![1, 2, 3], raster));
         assert_eq!(decode::<u8>(&encode::<u8>(&[0], &[]).expect("empty")).expect("decode"), (vec![0], vec![]));
+    }
+
+    #[test]
+    fn half_floats_decode_as_f32_within_half_precision_and_other_dtypes_are_refused() {
+        let pts = [0.1f32, -3.7, 34.99, 0.83, 120.3, -0.001, 1.0, 0.0];
+        let half: Vec<half::f16> = pts.iter().map(|&v| half::f16::from_f32(v)).collect();
+        let bytes = encode(&[2, 4], &half).expect("encode");
+        assert!(String::from_utf8_lossy(&bytes[..64]).contains("'<f2'"));
+        let (shape, back) = decode_float(&bytes).expect("decode f2");
+        assert_eq!(shape, vec![2, 4]);
+        for (a, b) in pts.iter().zip(&back) {
+            // 11 significant bits: relative error at most 2^-11.
+            assert!((a - b).abs() <= a.abs() / 2048.0 + 1e-7, "{a} -> {b}");
+        }
+        assert_ne!(back, pts.to_vec(), "half precision rounds");
+        assert_eq!(decode_float(&encode(&[2, 4], &pts).expect("f4")).expect("decode f4").1, pts.to_vec());
+        assert!(matches!(decode_float(&encode(&[1], &[7i32]).expect("i4")), Err(NpyError::Header(m)) if m.contains("'<i4'")));
     }
 
     #[test]
