@@ -42,7 +42,7 @@ pub struct GenerateArgs {
     #[arg(long, default_value_t = 2)]
     jobs: usize,
     /// How points are stored: `f32` (DESIGN.md's float32, what OpenPCDet reads as is) or `f16` (half the
-    /// points' bytes, ~40 % of the set's; within 8 mm at 16-32 m, 16 mm at 32-64 m; the loader widens it).
+    /// points' bytes, ~40 % of a set's; within 8 mm at 16-32 m, 16 mm at 32-64 m; the loader widens it).
     #[arg(long, default_value = "f32", value_parser = ["f32", "f16"])]
     points: String,
 }
