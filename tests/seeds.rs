@@ -81,6 +81,8 @@ fn tiny_env(set: &Path, only: &Path, work: &Path, iterations: u32, snap_from: u3
         ("ITERATIONS", iterations.to_string()),
         ("SNAP_FROM", snap_from.to_string()),
         ("SNAP_EVERY", snap_every.to_string()),
+        // Phase 1 alone; `a_task_continues_its_mean_with_a_fresh_adam` sets a phase 2.
+        ("CONTINUE_TO", "0".to_string()),
         ("SCHEDULE", "2,4".to_string()),
         ("BACKBONE", String::new()),
         ("TRAIN_DATA", format!("--data {set_s} --only {only_s}")),
@@ -230,6 +232,71 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     assert!(err.contains("left out, not finished by every variant: s1") && err.contains("1 seeds: s0"), "{err}");
     let report = read_json(&dir.join("compare1").join("compare.json"));
     assert!(report["runs"].as_array().expect("runs").iter().all(|r| r["members"].as_array().map(Vec::len) == Some(1)), "{}", report["runs"]);
+}
+
+/// The shipped path (phase 2): the phase-1 mean resumed with a fresh Adam state to CONTINUE_TO, and the mean of
+/// the snapshots from CONTINUE_SNAP_FROM is the task's model. Its run is the one-call `train --resume` of a copy of
+/// the phase-1 mean, bit for bit, and phase 1's own run is not continued. Settings that cannot give a phase-2 mean
+/// are refused before any work.
+#[test]
+fn a_task_continues_its_mean_with_a_fresh_adam() {
+    let dir = scratch("seeds_phase2");
+    let (set, only) = small_set(&dir);
+    let work = dir.join("work");
+    let mut env = tiny_env(&set, &only, &work, 4, 2, 1);
+    env.retain(|(k, _)| *k != "CONTINUE_TO");
+    env.push(("CONTINUE_TO", "8".to_string()));
+    env.push(("CONTINUE_SNAP_FROM", "6".to_string()));
+    env.push(("ORACLE_BOXES", "0".to_string()));
+    let out = ok(bash("run_task.sh", &["0"], &env), "task 0, two phases");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("with a fresh Adam state").count(), 1, "{err}");
+    assert!(work.join("val/s0/mlp/frames.jsonl").is_file());
+    let restart = read_json(&work.join("restart/s0/mlp/state.json"));
+    assert_eq!(restart["iteration"].as_u64(), Some(4), "{restart}");
+    assert_eq!(read_json(&work.join("runs/s0/mlp/state.json"))["iteration"].as_u64(), Some(4), "phase 1's run went on");
+    let model = read_json(&work.join("models/s0/mlp/state.json"));
+    assert_eq!(model["iteration"].as_u64(), Some(8), "{model}");
+    let commands = model["command"].as_str().expect("command");
+    let averages: Vec<_> = commands.lines().filter(|l| l.starts_with("harness average")).collect();
+    assert_eq!(averages.len(), 2, "{commands}");
+    assert!(averages[0].matches("--checkpoint").count() == 3 && averages[0].contains("/snapshots/s0/mlp/2"), "{}", averages[0]);
+    assert!(averages[1].matches("--checkpoint").count() == 3 && averages[1].contains("/snapshots2/s0/mlp/6"), "{}", averages[1]);
+    assert!(!work.join("snapshots/s0/mlp").exists() && !work.join("snapshots2/s0/mlp").exists(), "snapshots kept");
+    // The same continuation by hand, in one call from a copy of the phase-1 mean.
+    let by_hand = dir.join("by_hand");
+    fs::create_dir_all(&by_hand).expect("mkdir");
+    for f in ["model.bpk", "config.json", "state.json", "grid.json"] {
+        fs::copy(work.join("restart/s0/mlp").join(f), by_hand.join(f)).expect("copy");
+    }
+    let (set_s, only_s) = (set.to_str().expect("utf-8"), only.to_str().expect("utf-8"));
+    ok(harness(&["train", "--data", set_s, "--only", only_s, "--batch-size", "1", "--preset", "tiny", "--variant", "mlp",
+        "--out", by_hand.to_str().expect("utf-8"), "--iterations", "8", "--schedule", "2,4", "--val-every", "0", "--val-frames", "0",
+        "--checkpoint-every", "1", "--resume"]), "train by hand");
+    let sha = |d: &Path| read_json(&d.join("state.json"))["model_sha256"].clone();
+    assert_eq!(sha(&work.join("runs2/s0/mlp")), sha(&by_hand), "phase 2 is not the fresh-Adam resume of the phase-1 mean");
+    assert_ne!(sha(&work.join("models/s0/mlp")), sha(&work.join("restart/s0/mlp")));
+    // Run again: nothing to do.
+    let again = ok(bash("run_task.sh", &["0"], &env), "task 0 again");
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(!err.contains("train:") && !err.contains("average:") && !err.contains("validate"), "{err}");
+    for (k, v, phrase) in [
+        ("CONTINUE_SNAP_FROM", "4", "must lie between ITERATIONS=4 and CONTINUE_TO=8"),
+        ("CONTINUE_SNAP_FROM", "8", "must lie between"),
+        ("CONTINUE_TO", "-1", "not a non-negative integer"),
+    ] {
+        let mut bad = env.to_vec();
+        bad.retain(|(name, _)| *name != k);
+        bad.push((k, v.to_string()));
+        let out = bash("run_task.sh", &["1"], &bad);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.code() == Some(2) && err.contains(phrase), "{k}={v}: {err}");
+    }
+    let mut bad = env.to_vec();
+    bad.retain(|(name, _)| !["SNAP_EVERY", "SNAP_FROM", "CONTINUE_SNAP_FROM"].contains(name));
+    bad.extend([("SNAP_EVERY", "2".to_string()), ("SNAP_FROM", "2".to_string()), ("CONTINUE_SNAP_FROM", "5".to_string())]);
+    let out = bash("run_task.sh", &["1"], &bad);
+    assert!(out.status.code() == Some(2) && String::from_utf8_lossy(&out.stderr).contains("CONTINUE_TO - CONTINUE_SNAP_FROM (3) is not a multiple of SNAP_EVERY=2"), "{out:?}");
 }
 
 /// SIGTERM (a scheduler's preemption) in the middle of training: passed on to `harness train`, which saves where it
