@@ -92,6 +92,17 @@ fn tiny_env(set: &Path, only: &Path, work: &Path, iterations: u32, snap_from: u3
     ]
 }
 
+/// Task 1 run with `env` and the settings `set` in place of theirs: refused before any work (exit 2), in words
+/// that contain `phrase`.
+fn assert_refused(env: &[(&'static str, String)], set: &[(&'static str, &str)], phrase: &str) {
+    let mut bad = env.to_vec();
+    bad.retain(|(name, _)| !set.iter().any(|(k, _)| k == name));
+    bad.extend(set.iter().map(|(k, v)| (*k, v.to_string())));
+    let out = bash("run_task.sh", &["1"], &bad);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(2) && err.contains(phrase), "{set:?}: {err}");
+}
+
 fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_slice(&fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).expect("JSON")
 }
@@ -184,12 +195,7 @@ fn a_task_trains_averages_and_validates_and_compare_groups_the_seeds() {
     assert_eq!(sha(0), sha0, "the mean after the lost snapshot has other weights");
     // Settings that cannot give a mean are refused before any work.
     for (k, v, phrase) in [("SNAP_FROM", "6", "must be below ITERATIONS"), ("SNAP_EVERY", "4", "not a multiple"), ("ITERATIONS", "x", "not a positive integer")] {
-        let mut bad = env.to_vec();
-        bad.retain(|(name, _)| *name != k);
-        bad.push((k, v.to_string()));
-        let out = bash("run_task.sh", &["1"], &bad);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.code() == Some(2) && err.contains(phrase), "{k}={v}: {err}");
+        assert_refused(&env, &[(k, v)], phrase);
     }
 
     // Both seeds of both variants, the seeds paired.
@@ -285,18 +291,9 @@ fn a_task_continues_its_mean_with_a_fresh_adam() {
         ("CONTINUE_SNAP_FROM", "8", "must lie between"),
         ("CONTINUE_TO", "-1", "not a non-negative integer"),
     ] {
-        let mut bad = env.to_vec();
-        bad.retain(|(name, _)| *name != k);
-        bad.push((k, v.to_string()));
-        let out = bash("run_task.sh", &["1"], &bad);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.code() == Some(2) && err.contains(phrase), "{k}={v}: {err}");
+        assert_refused(&env, &[(k, v)], phrase);
     }
-    let mut bad = env.to_vec();
-    bad.retain(|(name, _)| !["SNAP_EVERY", "SNAP_FROM", "CONTINUE_SNAP_FROM"].contains(name));
-    bad.extend([("SNAP_EVERY", "2".to_string()), ("SNAP_FROM", "2".to_string()), ("CONTINUE_SNAP_FROM", "5".to_string())]);
-    let out = bash("run_task.sh", &["1"], &bad);
-    assert!(out.status.code() == Some(2) && String::from_utf8_lossy(&out.stderr).contains("CONTINUE_TO - CONTINUE_SNAP_FROM (3) is not a multiple of SNAP_EVERY=2"), "{out:?}");
+    assert_refused(&env, &[("SNAP_EVERY", "2"), ("SNAP_FROM", "2"), ("CONTINUE_SNAP_FROM", "5")], "CONTINUE_TO - CONTINUE_SNAP_FROM (3) is not a multiple of SNAP_EVERY=2");
 }
 
 /// SIGTERM (a scheduler's preemption) in the middle of training: passed on to `harness train`, which saves where it
