@@ -1,6 +1,7 @@
 # The Table III seed array (deploy/seeds/run_task.sh) as a Kubernetes Indexed Job: 6 variants x 20 training seeds =
 # 120 completions, pod K = variant K % 6 with seed K / 6, about 40 min each on 2 cores. Data, runs and validations
-# go to one shared ReadWriteMany volume; the first pod generates the data under a lock (52 GB), the others wait.
+# go to one shared ReadWriteMany volume; the first pod generates the data under a lock (38 GB with the float16 mix),
+# the others wait.
 # A pod that is terminated passes SIGTERM to `harness train`, which saves; its replacement resumes from there.
 # Afterwards, in any pod with the volume:
 #   WORK=/work/seeds deploy/seeds/compare.sh /work/table3_seeds_array

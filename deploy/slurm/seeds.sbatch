@@ -1,7 +1,7 @@
 #!/bin/bash
 # The Table III seed array (deploy/seeds/run_task.sh): 6 variants x 20 training seeds = 120 tasks, task K = variant
 # K % 6 with seed K / 6, about 40 min each on 2 cores (20000 iterations at 0.08-0.11 s, a 6 min validation). The first
-# task to start generates the data (deploy/seeds/data.sh, 52 GB, under a lock; the others wait on it). Submit from
+# task to start generates the data (deploy/seeds/data.sh, 38 GB, under a lock; the others wait on it). Submit from
 # the repository root on a shared filesystem, then compare once all are done:
 #   jid=$(sbatch --parsable deploy/slurm/seeds.sbatch)
 #   sbatch --dependency=afterany:$jid --wrap 'deploy/seeds/compare.sh results/table3_seeds_array'
