@@ -69,3 +69,63 @@ fn yield_runs_are_deterministic() {
     assert_eq!(frames("a", "4way_stop", "oracle"), frames("b", "4way_stop", "oracle"));
     assert_eq!(frames("c", "hwenv_merge", "const-velocity"), frames("d", "hwenv_merge", "const-velocity"));
 }
+
+/// `--lead-s`: SUMO drives the ego on for that long past the warm-up, and the yield ego takes over near the
+/// junction instead of 450 m before it (the benchmark suite's closed loop); bad leads are refused before anything
+/// is written.
+#[test]
+fn a_lead_hands_the_ego_over_near_the_junction() {
+    let dir = scratch("ego_yield_lead");
+    let r = dir.to_str().expect("utf-8");
+    let run = |id: &str, extra: &[&str]| {
+        let mut args = vec!["scenario", "4way_stop", "--seed", "1", "--predictor", "const-velocity", "--ego", "yield", "--results", r, "--run-id", id, "--pictures", "0"];
+        args.extend_from_slice(extra);
+        ok(harness(&args), id);
+        let run = dir.join("4way_stop").join(id);
+        let run_json: serde_json::Value = serde_json::from_slice(&fs::read(run.join("run.json")).expect("run.json")).expect("JSON");
+        let m: serde_json::Value = serde_json::from_slice(&fs::read(run.join("metrics.json")).expect("metrics.json")).expect("JSON");
+        let frames: Vec<serde_json::Value> = fs::read_to_string(run.join("frames.jsonl")).expect("frames").lines().map(|l| serde_json::from_str(l).expect("JSON line")).collect();
+        (run_json, m, frames)
+    };
+    let (plain_run, _, plain) = run("plain", &["--frames", "5"]);
+    let (lead_run, m, lead) = run("lead", &["--frames", "130", "--lead-s", "25"]);
+    assert!(plain_run.get("lead_s").is_none(), "run.json without a lead keeps its layout: {plain_run}");
+    assert_eq!(lead_run["lead_s"], 25.0);
+    assert_eq!((plain[0]["t"].as_f64(), lead[0]["t"].as_f64()), (Some(40.0), Some(65.0)), "the first record moves by the lead");
+    assert_eq!(lead.len(), 130);
+    // Under SUMO the ego kept the road's speed (about 14 m/s) for those 25 s.
+    let (y0, y1) = (plain[0]["ego"]["y"].as_f64().expect("y"), lead[0]["ego"]["y"].as_f64().expect("y"));
+    assert!(y1 - y0 > 250.0 && y1 - y0 < 400.0, "the ego came {} m nearer the junction", y1 - y0);
+    // ... and the yield ego, handed over at that speed, meets the junction's traffic and gets through it.
+    assert!(lead.iter().any(|f| f["ego"]["in_junction"] == true), "the ego reaches the junction");
+    assert!(m["ego"]["time_to_clear_junction_s"].as_f64().is_some_and(|t| t > 0.0 && t < 13.0), "{m}");
+    assert!(m["ego"]["min_ttc_s"].as_f64().is_some(), "another car came near the ego: {m}");
+    assert_eq!(m["ego"]["collisions"], 0, "{m}");
+    // A lead of the whole duration or more, negative, or not a whole number of frames, is refused in words.
+    for bad in ["60", "-1", "0.05", "nan"] {
+        let out = harness(&["scenario", "4way_stop", "--seed", "1", "--predictor", "const-velocity", "--frames", "5", "--lead-s", bad, "--results", r, "--run-id", "bad", "--pictures", "0"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("--lead-s"), "--lead-s {bad}: {err}");
+    }
+    assert!(!dir.join("4way_stop").join("bad").exists(), "nothing written for a refused lead");
+    // A suite's lead_s goes to its runs, one number for all or a table by scenario (0 for those it leaves out);
+    // a negative one, or one naming a scenario the suite lacks, is refused when the suite is read.
+    let suite = dir.join("lead.toml");
+    fs::write(&suite, "name = \"lead\"\nscenarios = [\"4way_stop\", \"car_following\"]\nseeds = [1]\npredictors = [\"const-velocity\"]\nframes = 3\nlead_s = { 4way_stop = 25.0 }\n").expect("write");
+    ok(harness(&["sweep", "--suite", suite.to_str().expect("utf-8"), "--results", r]), "sweep with lead_s");
+    let swept = |scenario: &str| {
+        let run = dir.join("lead").join("runs").join(scenario).join("const-velocity_hdl64_s1");
+        let run_json: serde_json::Value = serde_json::from_slice(&fs::read(run.join("run.json")).expect("run.json")).expect("JSON");
+        let first: serde_json::Value = serde_json::from_str(fs::read_to_string(run.join("frames.jsonl")).expect("frames").lines().next().expect("a record")).expect("JSON");
+        (run_json["lead_s"].as_f64(), first["t"].as_f64())
+    };
+    assert_eq!(swept("4way_stop"), (Some(25.0), Some(65.0)));
+    assert_eq!(swept("car_following"), (None, Some(20.0)));
+    for (bad, says) in [("lead_s = -2.0", "lead_s -2"), ("lead_s = { roundabout = 5.0 }", "roundabout")] {
+        let suite = dir.join("bad.toml");
+        fs::write(&suite, format!("name = \"bad\"\nscenarios = [\"4way_stop\"]\nseeds = [1]\npredictors = [\"const-velocity\"]\n{bad}\n")).expect("write");
+        let out = harness(&["sweep", "--suite", suite.to_str().expect("utf-8"), "--results", r]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(says), "{bad}: {err}");
+    }
+}

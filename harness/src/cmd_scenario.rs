@@ -48,6 +48,12 @@ pub struct ScenarioArgs {
     /// Frames to score (default: the scenario's whole duration).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     frames: Option<u64>,
+    /// Seconds the simulation runs past the scenario's warm-up before the first record: the ego, already on its
+    /// way, is driven by the simulator's own driver until then, and `--ego` takes over at the first record. The
+    /// scenario's end stays where it was (its duration shrinks by as much). The benchmark suite starts its egos
+    /// near the junctions this way (the library's egos enter 420-500 m before them at warm-up).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    lead_s: f64,
     /// The model's compute backend: flex (default, or `INTERPLAY_BACKEND`); libtorch, cuda, wgpu in builds
     /// with those features.
     #[arg(long)]
@@ -85,12 +91,32 @@ pub enum EgoPolicy {
     Yield,
 }
 
+/// `--lead-s`: moves the first record `lead_s` later, keeping the scenario's end.
+fn apply_lead(spec: &mut traffic::ScenarioSpec, lead_s: f64) -> Result<()> {
+    if lead_s == 0.0 {
+        return Ok(());
+    }
+    let steps = lead_s / scene::FRAME_DT_S;
+    if !(lead_s.is_finite() && lead_s > 0.0 && lead_s < spec.duration_s && (steps - steps.round()).abs() < 1e-6) {
+        anyhow::bail!(
+            "--lead-s {lead_s}: expected a whole number of {} s frames, from 0 to less than scenario {}'s duration ({} s)",
+            scene::FRAME_DT_S,
+            spec.name,
+            spec.duration_s
+        );
+    }
+    spec.warmup_s += lead_s;
+    spec.duration_s -= lead_s;
+    Ok(())
+}
+
 /// Sweeps of point history the visibility rule looks at (the cpu grid's T - 1).
 const PAST_SWEEPS: usize = 4;
 
 /// `harness scenario`.
 pub fn scenario(a: &ScenarioArgs) -> Result<()> {
-    let spec = a.scenario.load()?;
+    let mut spec = a.scenario.load()?;
+    apply_lead(&mut spec, a.lead_s)?;
     let seed = a.seed.unwrap_or(spec.seeds[0]);
     let profile = LidarProfile::resolve(a.lidar.as_deref().unwrap_or(&spec.lidar))?;
     let wanted = a.frames.unwrap_or_else(|| spec.num_frames());
@@ -258,13 +284,17 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
             std::fs::write(writer.staging().join(name), png).with_context(|| format!("writing {name}"))?;
         }
     }
-    let run = serde_json::json!({
+    let mut run = serde_json::json!({
         "scenario": spec.name, "scenario_dir": spec.dir, "seed": seed, "predictor": a.predictor,
         "checkpoint": model.as_ref().map(|m| serde_json::json!({"dir": m.dir, "sha256": m.sha256, "iteration": m.iteration, "preset": m.config.preset, "variant": m.config.variant.name()})),
         "grid": model.as_ref().map(|m| m.config.input.clone()),
         "lidar": profile, "frames": records.len(), "recall": a.recall, "ego": a.ego, "backend": model.as_ref().map(|_| compute.name()),
         "crate_version": env!("CARGO_PKG_VERSION"), "git_commit": git_commit(),
     });
+    if a.lead_s > 0.0 {
+        // Only when used, so that a run without it keeps DESIGN.md's run.json exactly.
+        run["lead_s"] = a.lead_s.into();
+    }
     let dir = writer.finish(&run, &report)?;
     drop(sim);
     if a.json {

@@ -38,10 +38,41 @@ pub struct Suite {
     /// Frames per run (default: each scenario's duration).
     #[serde(default)]
     pub frames: Option<u64>,
+    /// Seconds past each scenario's warm-up before the first record (`harness scenario --lead-s`; default 0):
+    /// one number for every scenario, or a table by scenario (`lead_s = { 4way_stop = 25, highway_merge = 20 }`,
+    /// 0 for those it leaves out).
+    #[serde(default)]
+    pub lead_s: Option<Lead>,
     /// Checkpoint folder per learned predictor (default: `models/<variant>_cpu`), e.g.
     /// `checkpoints = { spagnn = "models/spagnn_stage2_cpu" }`.
     #[serde(default)]
     pub checkpoints: BTreeMap<String, PathBuf>,
+}
+
+/// A suite's `lead_s`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum Lead {
+    /// The same for every scenario.
+    All(f64),
+    /// By scenario name (as the suite lists it); 0 for the others.
+    ByScenario(BTreeMap<String, f64>),
+}
+
+impl Lead {
+    fn for_scenario(&self, scenario: &str) -> f64 {
+        match self {
+            Lead::All(s) => *s,
+            Lead::ByScenario(m) => m.get(scenario).copied().unwrap_or(0.0),
+        }
+    }
+
+    fn values(&self) -> Vec<f64> {
+        match self {
+            Lead::All(s) => vec![*s],
+            Lead::ByScenario(m) => m.values().copied().collect(),
+        }
+    }
 }
 
 fn default_lidar() -> Vec<String> {
@@ -71,14 +102,17 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
             frames: Some(150),
+            lead_s: None,
             checkpoints: BTreeMap::new(),
         }),
         // Tables I and III with the closed loop (results/BENCHMARK.md): every predictor, both LiDAR profiles, the
         // forecast-aware ego (every metric is measured in the closed loop it drives), the held-out seed 1, 200
-        // frames (20 s, 170 of them scored against a full 3 s future): 156 runs, about 25 minutes on 2 cores
-        // with the libtorch build. That is shorter than the egos need to clear the junctions (31-38 s in
-        // results/ego): `suites/benchmark_full.toml` is the full form (seeds 1-3, both ego policies, full 60 s
-        // durations: 936 runs) for shards.
+        // frames (20 s, 170 of them scored against a full 3 s future) from 25 s after each scenario's warm-up
+        // (20 s on highway_merge): the library's egos enter 420-560 m before their junctions at warm-up, so SUMO
+        // drives them for the lead (`--lead-s`) and the yield ego takes over 100-150 m before the junction, which
+        // it reaches, crosses or queues at within the 20 s (with no lead, the sweep before the thirty-eighth
+        // session, no ego came near a junction, and it saw 0.6-1.0 actors a frame). 156 runs, about 25-35 minutes on 2 cores. `suites/benchmark_full.toml` is the
+        // full form (seeds 1-3, both ego policies, full 60 s durations: 936 runs) for shards.
         "benchmark" => Some(Suite {
             name: "benchmark".into(),
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid"]),
@@ -87,6 +121,12 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64", "hdl32"]),
             ego: s(&["yield"]),
             frames: Some(200),
+            lead_s: Some(Lead::ByScenario(
+                [("4way_stop", 25.0), ("unprotected_left", 25.0), ("car_following", 25.0), ("highway_merge", 20.0), ("roundabout", 25.0), ("dense_grid", 25.0)]
+                    .iter()
+                    .map(|(k, v)| (k.to_string(), *v))
+                    .collect(),
+            )),
             // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone. The
             // detect-track-forecast rows take their detections from that checkpoint too, so every learned row of
             // the table sees through one detector (the frozen backbone the second stages were trained on),
@@ -103,6 +143,7 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
             frames: None,
+            lead_s: None,
             checkpoints: BTreeMap::new(),
         }),
         _ => None,
@@ -223,7 +264,7 @@ fn remove_stale_partials(runs_root: &Path, key: &RunKey) {
 #[derive(Args, Debug)]
 pub struct SweepArgs {
     /// `ci`, `benchmark`, `ego`, or a suite TOML file (name, scenarios, seeds, predictors, lidar, ego, frames,
-    /// checkpoints).
+    /// lead_s, checkpoints).
     #[arg(long)]
     suite: String,
     /// This shard only: `K/N` runs those with index % N == K (K from 0).
@@ -273,6 +314,14 @@ fn load_suite(name: &str) -> Result<Suite> {
     }
     if suite.name.is_empty() || suite.name.contains(['/', '\\']) || suite.name.starts_with('.') {
         bail!("--suite {name}: name '{}' must be a plain folder name", suite.name);
+    }
+    if let Some(bad) = suite.lead_s.iter().flat_map(Lead::values).find(|l| !(l.is_finite() && *l >= 0.0)) {
+        bail!("--suite {name}: lead_s {bad}: expected zero or more seconds");
+    }
+    if let Some(Lead::ByScenario(m)) = &suite.lead_s {
+        if let Some(other) = m.keys().find(|k| !suite.scenarios.contains(k)) {
+            bail!("--suite {name}: lead_s names scenario '{other}', which the suite does not list");
+        }
     }
     Ok(suite)
 }
@@ -338,6 +387,9 @@ fn run_one(key: &RunKey, suite: &Suite, runs_root: &Path) -> RunRow {
     cmd.arg("--results").arg(runs_root).args(["--run-id", &key.run_id()]);
     if let Some(f) = suite.frames {
         cmd.args(["--frames", &f.to_string()]);
+    }
+    if let Some(lead) = suite.lead_s.as_ref().map(|l| l.for_scenario(&key.scenario)).filter(|&l| l != 0.0) {
+        cmd.args(["--lead-s", &lead.to_string()]);
     }
     if let Some(dir) = suite.checkpoints.get(&key.predictor) {
         // A relative folder is the working directory's, else the repository's (`models/...` from anywhere).
