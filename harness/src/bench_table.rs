@@ -90,7 +90,8 @@ fn tradeoff_series(rows: &[RunRow], lidar: &str) -> Vec<Series> {
 
 /// The tables as Markdown; with `pictures`, each LiDAR section shows its trade-off picture from that folder
 /// (relative to where the Markdown file is written, e.g. `""` beside it or `"benchmark/"`).
-pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>) -> String {
+/// `window`, when given, is a sentence on the runs' length and start, printed under the first line.
+pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>, window: Option<&str>) -> String {
     let ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
     let failed = rows.len() - ok.len();
     let mut md = format!("# {suite}: Tables I and III on our scenarios\n\n");
@@ -103,6 +104,9 @@ pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>) -> String 
         scenarios.iter().copied().collect::<Vec<_>>().join(", "),
         seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
     );
+    if let Some(w) = window {
+        let _ = writeln!(md, "{w}\n");
+    }
     let lidars: BTreeSet<&str> = ok.iter().map(|r| r.key.lidar.as_str()).collect();
     let names = predictors(rows);
     // Which weights each learned row ran (a stale checkpoint shows here, not only in the runs' run.json).
@@ -204,7 +208,7 @@ mod tests {
         let mut rows = rows;
         rows[1].model = Some("models/x_cpu iteration 3 sha256 abc on flex".into());
         rows[2].model = rows[1].model.clone();
-        let md = markdown("t", &rows, Some("p/"));
+        let md = markdown("t", &rows, Some("p/"), None);
         // The weights of each learned row, once each; none for the baselines.
         assert!(md.contains("Models:\n\n- SpAGNN: models/x_cpu iteration 3 sha256 abc on flex\n\n"), "{md}");
         let (mlp, spagnn, oracle) = (md.find("| MLP |").unwrap(), md.find("| SpAGNN |").unwrap(), md.find("| oracle |").unwrap());

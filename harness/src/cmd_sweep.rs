@@ -685,13 +685,45 @@ fn write_tables(dir: &Path, suite: &str, rows: &[RunRow]) -> Result<()> {
             spagnn::checkpoint::write_atomic(&dir.join(crate::bench_table::tradeoff_name(lidar)), &png)?;
         }
     }
-    spagnn::checkpoint::write_atomic(&dir.join("table.md"), crate::bench_table::markdown(suite, rows, Some("")).as_bytes())?;
+    // A built-in suite's runs say how long they are and where they start (a file suite's say it in its TOML).
+    let window = builtin(suite).map(|s| run_window(&s));
+    spagnn::checkpoint::write_atomic(&dir.join("table.md"), crate::bench_table::markdown(suite, rows, Some(""), window.as_deref()).as_bytes())?;
     if suite == "benchmark" {
         let root = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         let folder = dir.file_name().map(|f| format!("{}/", f.to_string_lossy())).unwrap_or_default();
-        spagnn::checkpoint::write_atomic(&root.join("BENCHMARK.md"), crate::bench_table::markdown(suite, rows, Some(&folder)).as_bytes())?;
+        spagnn::checkpoint::write_atomic(&root.join("BENCHMARK.md"), crate::bench_table::markdown(suite, rows, Some(&folder), window.as_deref()).as_bytes())?;
     }
     Ok(())
+}
+
+/// One sentence on a suite's runs: their length and, with a lead, where they start.
+fn run_window(suite: &Suite) -> String {
+    let length = match suite.frames {
+        Some(f) => format!("{f} frames ({} s)", (f as f64 * scene::FRAME_DT_S * 1000.0).round() / 1000.0),
+        None => "each scenario's whole duration".to_string(),
+    };
+    let lead = match &suite.lead_s {
+        None => String::new(),
+        Some(Lead::All(s)) if *s == 0.0 => String::new(),
+        Some(Lead::All(s)) => format!(", recorded from {s} s past each scenario's warm-up"),
+        Some(Lead::ByScenario(m)) => {
+            // The most common lead, then the scenarios with another (0 for a scenario the table leaves out).
+            let of = |sc: &String| m.get(sc).copied().unwrap_or(0.0);
+            let mut counts: Vec<(f64, usize)> = Vec::new();
+            for sc in &suite.scenarios {
+                match counts.iter_mut().find(|(v, _)| *v == of(sc)) {
+                    Some(c) => c.1 += 1,
+                    None => counts.push((of(sc), 1)),
+                }
+            }
+            let common = counts.iter().fold((0.0, 0), |best, &c| if c.1 > best.1 { c } else { best }).0;
+            let others: Vec<String> = suite.scenarios.iter().filter(|sc| of(sc) != common).map(|sc| format!("{sc} {} s", of(sc))).collect();
+            let others = if others.is_empty() { String::new() } else { format!(" ({})", others.join(", ")) };
+            format!(", recorded from {common} s past each scenario's warm-up{others}")
+        }
+    };
+    let handover = if lead.is_empty() { "" } else { ": the simulator's own driver takes the ego there (`harness scenario --lead-s`), the ego policy drives it from the first record" };
+    format!("Each run: {length}{lead}{handover}.")
 }
 
 /// `harness merge`.
@@ -785,6 +817,23 @@ mod tests {
         let mut m = flat(&[("recall_95.detection.num_gt", 2.0), ("recall_95.detection.ap.0.5", 0.0), ("recall_95.forecast.num_matched", 0.0), ("recall_95.forecast.nll.centroid_3s", 0.0)]);
         drop_undefined("recall_95.", &mut m);
         assert_eq!(m.keys().map(String::as_str).collect::<Vec<_>>(), ["recall_95.detection.ap.0.5", "recall_95.detection.num_gt", "recall_95.forecast.num_matched"]);
+    }
+
+    #[test]
+    fn a_suite_says_how_long_its_runs_are_and_where_they_start() {
+        let bench = builtin("benchmark").unwrap();
+        assert_eq!(
+            run_window(&bench),
+            "Each run: 200 frames (20 s), recorded from 25 s past each scenario's warm-up (highway_merge 20 s): the simulator's own driver takes the ego there (`harness scenario --lead-s`), the ego policy drives it from the first record."
+        );
+        assert_eq!(run_window(&builtin("ego").unwrap()), "Each run: each scenario's whole duration.");
+        let mut one = builtin("ci").unwrap();
+        one.lead_s = Some(Lead::All(5.0));
+        assert!(run_window(&one).starts_with("Each run: 150 frames (15 s), recorded from 5 s past each scenario's warm-up: "));
+        // A table leaving a scenario out gives it no lead.
+        one.lead_s = Some(Lead::ByScenario([("4way_stop".to_string(), 5.0)].into_iter().collect()));
+        assert!(run_window(&one).contains("recorded from 0 s past each scenario's warm-up (4way_stop 5 s)"), "{}", run_window(&one));
+        assert_eq!(one.lead_s.as_ref().map(|l| l.for_scenario("car_following")), Some(0.0));
     }
 
     #[test]
