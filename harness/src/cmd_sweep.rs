@@ -88,6 +88,16 @@ fn is_sumo(e: &str) -> bool {
 }
 
 /// The built-in suites.
+/// The built-in suites' lead (`harness scenario --lead-s`) by library scenario: the egos enter 420-560 m before
+/// their junctions at warm-up; after it SUMO has brought them to 100-150 m before (highway_merge's faster ego
+/// gets a shorter lead). Measured with const-velocity, `--ego yield`, seed 1, 200 frames: the ego then clears the
+/// 4-way stop after 9.6 s, the roundabout 9.1 s, dense_grid 6.8 s, the merge 8.3 s, and waits at the unprotected
+/// left.
+fn junction_leads() -> Lead {
+    let leads = [("4way_stop", 25.0), ("unprotected_left", 25.0), ("car_following", 25.0), ("highway_merge", 20.0), ("roundabout", 25.0), ("dense_grid", 25.0)];
+    Lead::ByScenario(leads.iter().map(|(k, v)| (k.to_string(), *v)).collect())
+}
+
 fn builtin(name: &str) -> Option<Suite> {
     let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
     match name {
@@ -97,12 +107,13 @@ fn builtin(name: &str) -> Option<Suite> {
             seeds: vec![1],
             // The shipped model (`models/spagnn_cpu`) beside the two baselines: CI guards its metrics and the
             // closed loop it drives within 0.01 % relative (bit for bit on one machine: tests/determinism.rs).
-            // 150 frames (15 s) keep the suite a few minutes on 2 cores.
+            // 150 frames (15 s) keep the suite a few minutes on 2 cores; from the benchmark's lead, so that the
+            // guarded closed loop meets the junctions (with no lead, before the thirty-eighth session, it did not).
             predictors: s(&["spagnn", "const-velocity", "oracle"]),
             lidar: s(&["hdl64"]),
             ego: s(&["sumo", "yield"]),
             frames: Some(150),
-            lead_s: None,
+            lead_s: Some(junction_leads()),
             checkpoints: BTreeMap::new(),
         }),
         // Tables I and III with the closed loop (results/BENCHMARK.md): every predictor, both LiDAR profiles, the
@@ -121,12 +132,7 @@ fn builtin(name: &str) -> Option<Suite> {
             lidar: s(&["hdl64", "hdl32"]),
             ego: s(&["yield"]),
             frames: Some(200),
-            lead_s: Some(Lead::ByScenario(
-                [("4way_stop", 25.0), ("unprotected_left", 25.0), ("car_following", 25.0), ("highway_merge", 20.0), ("roundabout", 25.0), ("dense_grid", 25.0)]
-                    .iter()
-                    .map(|(k, v)| (k.to_string(), *v))
-                    .collect(),
-            )),
+            lead_s: Some(junction_leads()),
             // Table III's SpAGNN row at the ablations' budget: its second stage on the same frozen backbone. The
             // detect-track-forecast rows take their detections from that checkpoint too, so every learned row of
             // the table sees through one detector (the frozen backbone the second stages were trained on),
