@@ -90,8 +90,9 @@ fn tradeoff_series(rows: &[RunRow], lidar: &str) -> Vec<Series> {
 
 /// The tables as Markdown; with `pictures`, each LiDAR section shows its trade-off picture from that folder
 /// (relative to where the Markdown file is written, e.g. `""` beside it or `"benchmark/"`).
-/// `window`, when given, is a sentence on the runs' length and start, printed under the first line.
-pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>, window: Option<&str>) -> String {
+/// `regenerate` is the command that makes the file again; `window`, when given, a sentence on the runs' length and
+/// start, printed under the first line.
+pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>, regenerate: &str, window: Option<&str>) -> String {
     let ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
     let failed = rows.len() - ok.len();
     let mut md = format!("# {suite}: Tables I and III on our scenarios\n\n");
@@ -99,7 +100,7 @@ pub fn markdown(suite: &str, rows: &[RunRow], pictures: Option<&str>, window: Op
     let seeds: BTreeSet<u64> = ok.iter().map(|r| r.key.seed).collect();
     let _ = writeln!(
         md,
-        "{} runs ({failed} failed, left out): scenarios {}; seeds {}. Regenerate with `harness sweep --suite {suite}`. Each value is the mean over the runs that have it.\n",
+        "{} runs ({failed} failed, left out): scenarios {}; seeds {}. Regenerate with `{regenerate}`. Each value is the mean over the runs that have it.\n",
         ok.len(),
         scenarios.iter().copied().collect::<Vec<_>>().join(", "),
         seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
@@ -208,7 +209,7 @@ mod tests {
         let mut rows = rows;
         rows[1].model = Some("models/x_cpu iteration 3 sha256 abc on flex".into());
         rows[2].model = rows[1].model.clone();
-        let md = markdown("t", &rows, Some("p/"), None);
+        let md = markdown("t", &rows, Some("p/"), "harness sweep --suite t", None);
         // The weights of each learned row, once each; none for the baselines.
         assert!(md.contains("Models:\n\n- SpAGNN: models/x_cpu iteration 3 sha256 abc on flex\n\n"), "{md}");
         let (mlp, spagnn, oracle) = (md.find("| MLP |").unwrap(), md.find("| SpAGNN |").unwrap(), md.find("| oracle |").unwrap());

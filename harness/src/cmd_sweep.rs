@@ -662,7 +662,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     write_summary(&out_dir, &stem, &suite.name, &rows)?;
     write_resources(&out_dir, &rows)?;
     if shard.is_none() {
-        write_tables(&out_dir, &suite.name, &rows)?;
+        write_tables(&out_dir, &suite.name, &format!("harness sweep --suite {}", a.suite), Some(run_window(&suite)), &rows)?;
     }
     let failed = rows.iter().filter(|r| r.status != "ok").count();
     println!("sweep {}: {} runs, {} ok, {failed} failed; summary in {}", suite.name, rows.len(), rows.len() - failed, out_dir.join(format!("{stem}.md")).display());
@@ -684,20 +684,20 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
 
 /// A suite folder's `table.md` and trade-off pictures; for `benchmark`, also `BENCHMARK.md` beside the folder
 /// (`results/benchmark` -> `results/BENCHMARK.md`).
-fn write_tables(dir: &Path, suite: &str, rows: &[RunRow]) -> Result<()> {
+/// `regenerate`: the command that makes them again; `window`: [`run_window`] of the suite when known (a merge
+/// knows a built-in suite's only).
+fn write_tables(dir: &Path, suite: &str, regenerate: &str, window: Option<String>, rows: &[RunRow]) -> Result<()> {
     let lidars: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.key.lidar.as_str()).collect();
     for lidar in lidars {
         if let Some(png) = crate::bench_table::tradeoff_png(rows, lidar) {
             spagnn::checkpoint::write_atomic(&dir.join(crate::bench_table::tradeoff_name(lidar)), &png)?;
         }
     }
-    // A built-in suite's runs say how long they are and where they start (a file suite's say it in its TOML).
-    let window = builtin(suite).map(|s| run_window(&s));
-    spagnn::checkpoint::write_atomic(&dir.join("table.md"), crate::bench_table::markdown(suite, rows, Some(""), window.as_deref()).as_bytes())?;
+    spagnn::checkpoint::write_atomic(&dir.join("table.md"), crate::bench_table::markdown(suite, rows, Some(""), regenerate, window.as_deref()).as_bytes())?;
     if suite == "benchmark" {
         let root = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         let folder = dir.file_name().map(|f| format!("{}/", f.to_string_lossy())).unwrap_or_default();
-        spagnn::checkpoint::write_atomic(&root.join("BENCHMARK.md"), crate::bench_table::markdown(suite, rows, Some(&folder), window.as_deref()).as_bytes())?;
+        spagnn::checkpoint::write_atomic(&root.join("BENCHMARK.md"), crate::bench_table::markdown(suite, rows, Some(&folder), regenerate, window.as_deref()).as_bytes())?;
     }
     Ok(())
 }
@@ -753,7 +753,11 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     }
     let rows: Vec<RunRow> = by_key.into_values().collect();
     write_summary(&a.out, "summary", &suite, &rows)?;
-    write_tables(&a.out, &suite, &rows)?;
+    let (regenerate, window) = match builtin(&suite) {
+        Some(b) => (format!("harness sweep --suite {suite}"), Some(run_window(&b))),
+        None => (format!("harness sweep --suite SUITE.toml` (the TOML of suite `{suite}`), then `harness merge"), None),
+    };
+    write_tables(&a.out, &suite, &regenerate, window, &rows)?;
     println!("merge: {} runs of suite {suite} into {}", rows.len(), a.out.join("summary.md").display());
     Ok(())
 }
