@@ -147,6 +147,7 @@ fn bad_generate_input_is_refused() {
     expect_refusal("gen_zero_frames", &["--frames", "0"], "--frames 0");
     expect_refusal("gen_bad_grid", &["--frames", "2", "--grid", "huge"], "--grid huge");
     expect_refusal("gen_bad_seeds", &["--frames", "2", "--seeds", "9-3"], "range 9-3 is empty");
+    expect_refusal("gen_bad_lead", &["--frames", "2", "--lead-s", "60"], "--lead-s 60");
     let dir = scratch("gen_bad_grid_file");
     let grid = dir.join("grid.toml");
     fs::write(&grid, "x_min_m = -35.0\nx_max_m = 35.0\ny_min_m = -20.0\ny_max_m = 20.0\nz_min_m = -0.1\nz_max_m = 4.9\nvoxel_xy_m = 0.3\nvoxel_z_m = 0.5\nsweeps = 5\n").expect("grid");
@@ -196,4 +197,38 @@ fn a_failure_in_the_middle_of_a_sequence_leaves_no_complete_looking_frame() {
     fs::remove_dir(&blocker).expect("unblock");
     ok(harness(&args), "generate after the fault");
     assert!(set.join("done/4way_stop_s0002.json").exists() && blocker.is_file());
+}
+
+/// `--lead-s`: the sequences start that much past the warm-up (the ego, driven by SUMO, nearer its junction), say
+/// so in the manifest, and a set keeps one lead.
+#[test]
+fn a_lead_starts_the_sequences_later_and_a_set_keeps_one() {
+    let dir = scratch("generate_lead");
+    let make = |name: &str, lead: &str| {
+        let set = dir.join(name);
+        let out = harness(&["generate", "--scenario", "4way_stop", "--seeds", "5", "--frames", "3", "--lead-s", lead, "--out", set.to_str().expect("utf-8")]);
+        (set, out)
+    };
+    let first_pose = |set: &std::path::Path| -> Vec<f64> {
+        let text = fs::read_to_string(set.join("poses").join("4way_stop_s0005.txt")).expect("poses");
+        text.lines().next().expect("a pose").split_whitespace().map(|v| v.parse().expect("number")).collect()
+    };
+    let manifest = |set: &std::path::Path| -> serde_json::Value { serde_json::from_slice(&fs::read(set.join("manifest.json")).expect("manifest")).expect("JSON") };
+    let (plain, out) = make("plain", "0");
+    ok(out, "generate");
+    let (led, out) = make("led", "25");
+    ok(out, "generate --lead-s 25");
+    assert!(manifest(&plain)["sequences"][0].get("lead_s").is_none(), "no lead keeps the manifest's layout");
+    assert_eq!(manifest(&led)["sequences"][0]["lead_s"], 25.0);
+    assert_eq!(manifest(&led)["sequences"][0]["frames"], 3);
+    // The 4-way stop's ego comes from the south (+y) at about 14 m/s: 25 s later it is 250-400 m further on.
+    let (p, l) = (first_pose(&plain), first_pose(&led));
+    assert!(l[7] - p[7] > 250.0 && l[7] - p[7] < 400.0 && (l[3] - p[3]).abs() < 1.0, "{p:?} -> {l:?}");
+    // The same folder with another lead is refused, the finished sequence kept.
+    let before = fs::read(led.join("manifest.json")).expect("manifest");
+    let (_, again) = make("led", "20");
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert_eq!(again.status.code(), Some(1), "{err}");
+    assert!(err.contains("lead 25 s"), "{err}");
+    assert_eq!(fs::read(led.join("manifest.json")).expect("manifest"), before);
 }

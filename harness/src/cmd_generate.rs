@@ -45,6 +45,11 @@ pub struct GenerateArgs {
     /// points' bytes, ~40 % of a set's; within 8 mm at 16-32 m, 16 mm at 32-64 m; the loader widens it).
     #[arg(long, default_value = "f32", value_parser = ["f32", "f16"])]
     points: String,
+    /// Seconds past each scenario's warm-up to start recording (`harness scenario --lead-s`): the library's egos
+    /// enter 420-560 m before their junctions, and about the first 25 s of a sequence see 0-2 actors a frame
+    /// (1-8 after). The sequences say it (`lead_s` in the manifest); a set holds one lead.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    lead_s: f64,
 }
 
 /// `--points f32|f16`.
@@ -69,6 +74,8 @@ pub struct SequenceArgs {
     out: PathBuf,
     #[arg(long, default_value = "f32", value_parser = ["f32", "f16"])]
     points: String,
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    lead_s: f64,
 }
 
 /// Parses `1-20`, `1,2,5`, `1-3,7`.
@@ -117,17 +124,22 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
         bail!("--frames 0: nothing to generate");
     }
     let specs: Vec<ScenarioSpec> = a.scenario.iter().map(|s| ScenarioSpec::resolve(s)).collect::<Result<_, _>>()?;
+    for s in &specs {
+        // Refused here, before any folder is made, rather than in every child.
+        crate::scenario_arg::apply_lead(&mut s.clone(), a.lead_s)?;
+    }
     let dir = DatasetDir::create(&a.out).with_context(|| format!("--out {}", a.out.display()))?;
     // A set holds one profile and one grid: a sequence finished earlier with other settings is refused, not mixed.
     for s in &specs {
         for &seed in &seeds {
-            if let Some(done) = dir.done_info(&sequence_name(&s.name, seed))?.filter(|d| d.lidar != profile.name || d.grid != grid || d.points != precision(&a.points)) {
+            if let Some(done) = dir.done_info(&sequence_name(&s.name, seed))?.filter(|d| d.lidar != profile.name || d.grid != grid || d.points != precision(&a.points) || d.lead_s != a.lead_s) {
                 bail!(
-                    "--out {}: sequence {} was made with LiDAR {}, points {} and its own grid; use the same --lidar/--grid/--points or another --out",
+                    "--out {}: sequence {} was made with LiDAR {}, points {}, lead {} s and its own grid; use the same --lidar/--grid/--points/--lead-s or another --out",
                     a.out.display(),
                     done.name,
                     done.lidar,
-                    done.points.name()
+                    done.points.name(),
+                    done.lead_s
                 );
             }
         }
@@ -149,7 +161,7 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
         for (scenario, seed) in batch {
             let scenario_arg = specs.iter().find(|s| &s.name == scenario).map(|s| s.dir.to_string_lossy().into_owned()).unwrap_or_else(|| scenario.clone());
             let child = Command::new(&exe)
-                .args(["generate-sequence", "--scenario", &scenario_arg, "--seed", &seed.to_string(), "--frames", &a.frames.to_string(), "--lidar", &a.lidar, "--grid", &a.grid, "--points", &a.points])
+                .args(["generate-sequence", "--scenario", &scenario_arg, "--seed", &seed.to_string(), "--frames", &a.frames.to_string(), "--lidar", &a.lidar, "--grid", &a.grid, "--points", &a.points, "--lead-s", &a.lead_s.to_string()])
                 .arg("--out")
                 .arg(&a.out)
                 .stdin(Stdio::null())
@@ -200,7 +212,8 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
 
 /// `harness generate-sequence`: one sequence, prints one line per frame written (the parent's progress).
 pub fn generate_sequence(a: &SequenceArgs) -> Result<()> {
-    let spec = ScenarioSpec::resolve(&a.scenario)?;
+    let mut spec = ScenarioSpec::resolve(&a.scenario)?;
+    crate::scenario_arg::apply_lead(&mut spec, a.lead_s)?;
     let profile = LidarProfile::resolve(&a.lidar)?;
     let grid = grid_preset(&a.grid)?;
     let dir = DatasetDir::create(&a.out)?;
@@ -241,7 +254,7 @@ pub fn generate_sequence(a: &SequenceArgs) -> Result<()> {
         bail!("{name}: the simulation produced no frame");
     }
     let split = if spec.seeds.contains(&a.seed) { "val" } else { "train" };
-    let info = SequenceInfo { name, scenario: spec.name.clone(), seed: a.seed, frames: labelled, split: split.into(), lidar: profile.name.clone(), grid, points: precision(&a.points) };
+    let info = SequenceInfo { name, scenario: spec.name.clone(), seed: a.seed, frames: labelled, split: split.into(), lidar: profile.name.clone(), grid, points: precision(&a.points), lead_s: a.lead_s };
     dir.finish_sequence(&info, &poses)?;
     Ok(())
 }

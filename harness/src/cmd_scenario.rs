@@ -91,32 +91,13 @@ pub enum EgoPolicy {
     Yield,
 }
 
-/// `--lead-s`: moves the first record `lead_s` later, keeping the scenario's end.
-fn apply_lead(spec: &mut traffic::ScenarioSpec, lead_s: f64) -> Result<()> {
-    if lead_s == 0.0 {
-        return Ok(());
-    }
-    let steps = lead_s / scene::FRAME_DT_S;
-    if !(lead_s.is_finite() && lead_s > 0.0 && lead_s < spec.duration_s && (steps - steps.round()).abs() < 1e-6) {
-        anyhow::bail!(
-            "--lead-s {lead_s}: expected a whole number of {} s frames, from 0 to less than scenario {}'s duration ({} s)",
-            scene::FRAME_DT_S,
-            spec.name,
-            spec.duration_s
-        );
-    }
-    spec.warmup_s += lead_s;
-    spec.duration_s -= lead_s;
-    Ok(())
-}
-
 /// Sweeps of point history the visibility rule looks at (the cpu grid's T - 1).
 const PAST_SWEEPS: usize = 4;
 
 /// `harness scenario`.
 pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let mut spec = a.scenario.load()?;
-    apply_lead(&mut spec, a.lead_s)?;
+    crate::scenario_arg::apply_lead(&mut spec, a.lead_s)?;
     let seed = a.seed.unwrap_or(spec.seeds[0]);
     let profile = LidarProfile::resolve(a.lidar.as_deref().unwrap_or(&spec.lidar))?;
     let wanted = a.frames.unwrap_or_else(|| spec.num_frames());

@@ -427,7 +427,7 @@ mod tests {
             let map = vec![0u8; map_shape.iter().product()];
             dir.write_frame(&sensor_sim::dataset::sample_id("t_s0001", k as u64), &points, sensor_sim::dataset::PointPrecision::F32, &[], &serde_json::to_vec(&tracks).unwrap(), (&map_shape, &map)).unwrap();
         }
-        let info = SequenceInfo { name: "t_s0001".into(), scenario: "t".into(), seed: 1, frames: 2, split: "train".into(), lidar: "hdl64".into(), grid: grid.clone(), points: Default::default() };
+        let info = SequenceInfo { name: "t_s0001".into(), scenario: "t".into(), seed: 1, frames: 2, split: "train".into(), lidar: "hdl64".into(), grid: grid.clone(), points: Default::default(), lead_s: 0.0 };
         let poses: Vec<[f64; 12]> = egos.iter().map(|e| [e.heading.cos(), -e.heading.sin(), 0.0, e.x, e.heading.sin(), e.heading.cos(), 0.0, e.y, 0.0, 0.0, 1.0, 0.0]).collect();
         dir.finish_sequence(&info, &poses).unwrap();
         dir.write_manifest(serde_json::to_value(&profile).unwrap(), grid.clone(), &sensor_sim::MAP_CHANNELS).unwrap();

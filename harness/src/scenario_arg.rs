@@ -37,6 +37,26 @@ impl ScenarioArg {
     }
 }
 
+/// `--lead-s` (`scenario`, `generate`): moves the first record `lead_s` later, keeping the scenario's end; the
+/// simulator's own driver takes the ego there.
+pub fn apply_lead(spec: &mut ScenarioSpec, lead_s: f64) -> Result<()> {
+    if lead_s == 0.0 {
+        return Ok(());
+    }
+    let steps = lead_s / scene::FRAME_DT_S;
+    if !(lead_s.is_finite() && lead_s > 0.0 && lead_s < spec.duration_s && (steps - steps.round()).abs() < 1e-6) {
+        anyhow::bail!(
+            "--lead-s {lead_s}: expected a whole number of {} s frames, from 0 to less than scenario {}'s duration ({} s)",
+            scene::FRAME_DT_S,
+            spec.name,
+            spec.duration_s
+        );
+    }
+    spec.warmup_s += lead_s;
+    spec.duration_s -= lead_s;
+    Ok(())
+}
+
 /// `harness scenarios`.
 pub fn list() -> Result<()> {
     for name in traffic::scenario::library_names() {

@@ -104,6 +104,14 @@ pub struct SequenceInfo {
     /// How its points are stored (absent: f32).
     #[serde(default, skip_serializing_if = "PointPrecision::is_f32")]
     pub points: PointPrecision,
+    /// Seconds past the scenario's warm-up at which its first frame was recorded (`harness generate
+    /// --lead-s`; absent: 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lead_s: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// `manifest.json`.
@@ -389,7 +397,7 @@ mod tests {
         // Not finished: no sequence listed.
         let m = dir.write_manifest(serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
         assert!(m.sequences.is_empty() && m.counts.train == 0);
-        let info = SequenceInfo { name: "x_s0001".into(), scenario: "x".into(), seed: 1, frames: 1, split: "train".into(), lidar: "hdl64".into(), grid, points: PointPrecision::F32 };
+        let info = SequenceInfo { name: "x_s0001".into(), scenario: "x".into(), seed: 1, frames: 1, split: "train".into(), lidar: "hdl64".into(), grid, points: PointPrecision::F32, lead_s: 0.0 };
         dir.finish_sequence(&info, &[[1.0, 0.0, 0.0, 10.0, 0.0, 1.0, 0.0, 20.0, 0.0, 0.0, 1.0, 1.8]]).expect("finish");
         assert!(dir.is_done("x_s0001"));
         dir.write_manifest(serde_json::json!({"name": "hdl64"}), grid, &crate::raster::MAP_CHANNELS).expect("manifest");
