@@ -39,7 +39,7 @@ impl HighwayEnvSim {
         for _ in 0..warmup_steps(spec.warmup_s) {
             sim.steps += 1;
             if sim.session.step(None)? {
-                return Err(TrafficError::Simulation(format!("scenario {}: the episode ended during warm-up (ego crashed or arrived); shorten warmup_s", spec.name)));
+                return Err(TrafficError::Simulation(format!("scenario {}: the episode ended during warm-up (ego crashed or arrived); shorten warmup_s (or --lead-s)", spec.name)));
             }
         }
         Ok(sim)

@@ -244,7 +244,7 @@ impl SumoSim {
         let Some(ego_raw) = self.raw.iter().find(|r| r.id == ego_id) else {
             if self.frame == 0 {
                 return Err(TrafficError::Simulation(format!(
-                    "scenario {}: ego '{ego_id}' is not in the simulation at t = {t:.1} s (its depart time must not be later than warmup_s)",
+                    "scenario {}: ego '{ego_id}' is not in the simulation at t = {t:.1} s (it must depart by warmup_s and, with --lead-s, not arrive before the lead is over)",
                     self.scenario
                 )));
             }
