@@ -847,6 +847,24 @@ mod tests {
     }
 
     #[test]
+    fn every_committed_suite_file_loads() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../suites");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let suite = load_suite(path.to_str().unwrap()).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+                assert!(!runs(&suite).is_empty());
+                n += 1;
+            }
+        }
+        assert!(n >= 3, "suites/ holds benchmark_full, benchmark_main and table3_seed1");
+        let full = load_suite(dir.join("benchmark_full.toml").to_str().unwrap()).unwrap();
+        assert_eq!(runs(&full).len(), 936);
+        assert_eq!(full.lead_s.as_ref().map(|l| (l.for_scenario("4way_stop"), l.for_scenario("highway_merge"))), Some((25.0, 20.0)));
+    }
+
+    #[test]
     fn shards_partition_the_suite() {
         let suite = builtin("benchmark").unwrap();
         let all = runs(&suite);
