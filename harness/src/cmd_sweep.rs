@@ -122,8 +122,9 @@ fn builtin(name: &str) -> Option<Suite> {
         // (20 s on highway_merge): the library's egos enter 420-560 m before their junctions at warm-up, so SUMO
         // drives them for the lead (`--lead-s`) and the yield ego takes over 100-150 m before the junction, which
         // it reaches, crosses or queues at within the 20 s (with no lead, the sweep before the thirty-eighth
-        // session, no ego came near a junction, and it saw 0.6-1.0 actors a frame). 156 runs, about 25-35 minutes on 2 cores. `suites/benchmark_full.toml` is the
-        // full form (seeds 1-3, both ego policies, full 60 s durations: 936 runs) for shards.
+        // session, no ego came near a junction, and it saw 0.78 actors a frame in the median run). 156 runs,
+        // 15 min on 2 cores (measured in the thirty-eighth session). `suites/benchmark_full.toml` is the full form
+        // (seeds 1-3, both ego policies, whole durations after the same lead: 936 runs) for shards.
         "benchmark" => Some(Suite {
             name: "benchmark".into(),
             scenarios: s(&["4way_stop", "unprotected_left", "car_following", "highway_merge", "roundabout", "dense_grid"]),
