@@ -13,7 +13,7 @@ use crate::util::{harness, ok, scratch};
 /// `windows` windows of 40 frames (frame numbers 1000 apart), two cars driving east in parallel lanes at
 /// 10 m/s, each detected exactly; their forecasts are off across the lane by `err(window)` metres at every
 /// step.
-fn frames_jsonl(windows: u32, err: impl Fn(u32) -> f64) -> String {
+pub(crate) fn frames_jsonl(windows: u32, err: impl Fn(u32) -> f64) -> String {
     windows_jsonl(0..windows, err)
 }
 
@@ -44,7 +44,7 @@ fn windows_jsonl(ws: std::ops::Range<u32>, err: impl Fn(u32) -> f64) -> String {
     out
 }
 
-fn write_run(dir: &Path, name: &str, text: &str) -> String {
+pub(crate) fn write_run(dir: &Path, name: &str, text: &str) -> String {
     let d = dir.join(name);
     fs::create_dir_all(&d).expect("run folder");
     fs::write(d.join("frames.jsonl"), text).expect("write frames");

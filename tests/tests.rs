@@ -6,6 +6,7 @@ mod util;
 mod bad_input;
 mod bad_inputs;
 mod compare;
+mod curve;
 mod determinism;
 mod ego_yield;
 mod eval;

@@ -146,32 +146,10 @@ fn parse_run(spec: &str) -> Result<(String, Vec<Vec<PathBuf>>)> {
         Some((l, p)) if !l.is_empty() && !l.contains('/') => (Some(l.to_string()), p),
         _ => (None, spec),
     };
-    let members: Vec<&str> = paths.split(',').collect();
-    if members.len() > 1 && label.is_none() {
+    if paths.contains(',') && !Path::new(paths).exists() && label.is_none() {
         bail!("--run {spec}: a group of runs needs a label (--run LABEL=DIR,DIR,...)");
     }
-    let mut runs: Vec<Vec<PathBuf>> = Vec::with_capacity(members.len());
-    let mut seen: Vec<PathBuf> = Vec::new();
-    for member in members {
-        let sets: Vec<&str> = if Path::new(member).exists() { vec![member] } else { member.split('+').collect() };
-        let mut files = Vec::with_capacity(sets.len());
-        for set in sets {
-            if set.is_empty() {
-                bail!("--run {spec}: an empty folder name");
-            }
-            let path = Path::new(set);
-            let file = if path.is_dir() { path.join("frames.jsonl") } else { path.to_path_buf() };
-            if !file.is_file() {
-                bail!("--run {spec}: no {} (expected a run folder holding frames.jsonl, or the file)", file.display());
-            }
-            if seen.contains(&file) {
-                bail!("--run {spec}: {} is listed twice", file.display());
-            }
-            seen.push(file.clone());
-            files.push(file);
-        }
-        runs.push(files);
-    }
+    let runs = parse_members(&format!("--run {spec}"), paths)?;
     let label = match label {
         Some(l) => l,
         None => {
@@ -184,6 +162,35 @@ fn parse_run(spec: &str) -> Result<(String, Vec<Vec<PathBuf>>)> {
     Ok((label, runs))
 }
 
+/// The runs of `paths` (`DIR`, `DIR,DIR,...`, each member `DIR` or `DIR+DIR+...`) -> each run's frames.jsonl
+/// paths, one a set; `spec` is the whole argument with its flag (`--run ...`), for the messages. A path that exists as written is one set.
+pub(crate) fn parse_members(spec: &str, paths: &str) -> Result<Vec<Vec<PathBuf>>> {
+    let members: Vec<&str> = if Path::new(paths).exists() { vec![paths] } else { paths.split(',').collect() };
+    let mut runs: Vec<Vec<PathBuf>> = Vec::with_capacity(members.len());
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for member in members {
+        let sets: Vec<&str> = if Path::new(member).exists() { vec![member] } else { member.split('+').collect() };
+        let mut files = Vec::with_capacity(sets.len());
+        for set in sets {
+            if set.is_empty() {
+                bail!("{spec}: an empty folder name");
+            }
+            let path = Path::new(set);
+            let file = if path.is_dir() { path.join("frames.jsonl") } else { path.to_path_buf() };
+            if !file.is_file() {
+                bail!("{spec}: no {} (expected a run folder holding frames.jsonl, or the file)", file.display());
+            }
+            if seen.contains(&file) {
+                bail!("{spec}: {} is listed twice", file.display());
+            }
+            seen.push(file.clone());
+            files.push(file);
+        }
+        runs.push(files);
+    }
+    Ok(runs)
+}
+
 /// Frame numbers between two joined sets: no 60-frame block spans it.
 const JOIN_GAP_FRAMES: u64 = 1_000_000;
 /// Seconds between two joined sets: far past the longest forecast horizon, so a future-truth lookup (by time)
@@ -192,7 +199,7 @@ const JOIN_GAP_S: f64 = 1000.0;
 
 /// One run's frames from its sets, joined in order: set k's frames moved to start `JOIN_GAP_FRAMES` frames and
 /// `JOIN_GAP_S` seconds after set k-1's last.
-fn join_sets(files: &[PathBuf]) -> Result<Vec<FrameRecord>> {
+pub(crate) fn join_sets(files: &[PathBuf]) -> Result<Vec<FrameRecord>> {
     let mut joined: Vec<FrameRecord> = Vec::new();
     for file in files {
         let mut frames = read_frames(file)?;

@@ -5,6 +5,7 @@ mod bench_model;
 mod bench_table;
 mod cmd_bench;
 mod cmd_compare;
+mod cmd_curve;
 mod cmd_eval;
 mod cmd_generate;
 mod cmd_record;
@@ -71,6 +72,8 @@ enum Command {
     Eval(cmd_eval::EvalArgs),
     /// Differences between runs over the same frames (L2, collisions) with paired block-bootstrap intervals.
     Compare(cmd_compare::CompareArgs),
+    /// Held-out metrics against something varied (training iterations, ...): one line per forecaster, a picture a statistic.
+    Curve(cmd_curve::CurveArgs),
     /// Benchmarks, each beside its peer, printing both and the ratio.
     Bench(cmd_bench::BenchArgs),
     /// Create (if needed) the project's Python environment and print where it is.
@@ -95,6 +98,7 @@ fn main() -> ExitCode {
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),
         Command::Compare(a) => cmd_compare::compare_runs(&a),
+        Command::Curve(a) => cmd_curve::curve(&a),
         Command::Generate(a) => cmd_generate::generate(&a),
         Command::GenerateSequence(a) => cmd_generate::generate_sequence(&a),
         Command::Bench(a) => cmd_bench::bench(&a),

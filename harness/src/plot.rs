@@ -8,7 +8,7 @@ use crate::font::{draw_text, text_width};
 /// One named series of (x, y) points, drawn as a polyline with markers.
 #[derive(Debug, Clone)]
 pub struct Series {
-    /// Legend label.
+    /// Legend label; empty: no legend row (a spread bar drawn beside a labelled line).
     pub label: String,
     /// Points in data units, drawn in order.
     pub points: Vec<(f64, f64)>,
@@ -125,7 +125,8 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
     draw_text(&mut pm, LEFT, 8.0, &chart.title, 2.0, black);
     draw_text(&mut pm, LEFT + pw / 2.0 - text_width(&chart.x_label, 1.5) / 2.0, H as f32 - 20.0, &chart.x_label, 1.5, black);
     draw_text(&mut pm, 8.0, TOP - 22.0, &chart.y_label, 1.5, black);
-    for (i, s) in chart.series.iter().enumerate() {
+    let mut legend_row = 0usize;
+    for s in &chart.series {
         let c = rgb(s.rgb);
         let pts: Vec<(f32, f32)> = s.points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).map(|&(x, y)| (px(x), py(y))).collect();
         if chart.scatter {
@@ -150,7 +151,12 @@ pub fn render_chart(chart: &Chart) -> Result<Vec<u8>, String> {
                 }
             }
         }
-        let ly = TOP + 10.0 + i as f32 * 16.0;
+        // A series without a label (a spread bar beside its line) has no legend row.
+        if s.label.is_empty() {
+            continue;
+        }
+        let ly = TOP + 10.0 + legend_row as f32 * 16.0;
+        legend_row += 1;
         line(&mut pm, (LEFT + pw - 150.0, ly + 4.0), (LEFT + pw - 130.0, ly + 4.0), c, 3.0);
         draw_text(&mut pm, LEFT + pw - 124.0, ly, &s.label, 1.5, black);
     }
