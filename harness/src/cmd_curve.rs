@@ -40,6 +40,9 @@ pub struct CurveArgs {
     /// The pictures' title, before the statistic's name.
     #[arg(long, default_value = "")]
     title: String,
+    /// Fit each picture's y axis to its points (default: from zero), to see lines that lie close together.
+    #[arg(long)]
+    y_fit: bool,
     /// Folder to write curve.md, curve.json and the pictures into (created if missing).
     #[arg(long)]
     out: PathBuf,
@@ -140,7 +143,7 @@ fn markdown(r: &CurveReport) -> String {
 
 /// One statistic's picture: a line per label through its points' means, and for a point of several runs a
 /// bar from its lowest to its highest run (drawn as an unlabelled two-point series).
-fn chart(r: &CurveReport, labels: &[String], k: usize, title: &str) -> Chart {
+fn chart(r: &CurveReport, labels: &[String], k: usize, title: &str, y_fit: bool) -> Chart {
     let key = STATISTICS[k].0;
     let mut series = Vec::new();
     for (i, label) in labels.iter().enumerate() {
@@ -154,7 +157,15 @@ fn chart(r: &CurveReport, labels: &[String], k: usize, title: &str) -> Chart {
     }
     let name = STATISTICS[k].2;
     let title = if title.is_empty() { name.to_string() } else { format!("{title}: {name}") };
-    Chart { title, x_label: r.x_label.clone(), y_label: name.to_string(), x_range: None, y_range: None, series, scatter: false }
+    let y_range = if y_fit {
+        let ys = r.points.iter().flat_map(|p| p.members.iter().map(|m| m.values[key])).filter(|v| v.is_finite());
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let pad = if hi > lo { 0.08 * (hi - lo) } else { 1.0 };
+        (lo.is_finite() && hi.is_finite()).then(|| (lo - pad, hi + pad))
+    } else {
+        None
+    };
+    Chart { title, x_label: r.x_label.clone(), y_label: name.to_string(), x_range: None, y_range, series, scatter: false }
 }
 
 /// `harness curve`.
@@ -202,7 +213,7 @@ pub fn curve(a: &CurveArgs) -> Result<()> {
     println!("{md}");
     let mut files: Vec<(String, Vec<u8>)> = vec![("curve.json".into(), to_json(&report)?), ("curve.md".into(), md.into_bytes())];
     for (k, s) in STATISTICS.iter().enumerate() {
-        files.push((s.1.to_string(), render_chart(&chart(&report, &labels, k, &a.title)).map_err(anyhow::Error::msg)?));
+        files.push((s.1.to_string(), render_chart(&chart(&report, &labels, k, &a.title, a.y_fit)).map_err(anyhow::Error::msg)?));
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     for (name, bytes) in files {
