@@ -1,7 +1,7 @@
 #!/bin/bash
-# The curves of results/targets/README.md, each one `harness curve` over validation folders of this checkout's
+# The curves and intervals of results/targets/README.md: `harness curve` over validation folders of this checkout's
 # data/ (untracked: made by the commands in models/README.md and in README.md here). Run from the repository root:
-#   bash results/targets/curves.sh
+#   bash results/targets/regenerate.sh
 set -e
 H=${H:-target/debug/harness}
 T=results/targets
@@ -37,8 +37,9 @@ budget $T/stage2_budget_rroi --y-fit mlp_rroi:MLP+RRoI gnn:GNN gnn_global_boxes:
 
 # 3. The seeds at 20000 (seeds 2 and 3 joined, 7200 frames): each variant's training seeds as one point, drawn at
 #    their mean with the spread of its runs; x = the number of seeds, so each line shows how its mean settles.
+#    The five RRoI variants (MLP, 74 per mille and 753 cm with two seeds, would flatten them).
 P=""
-for vl in mlp:MLP mlp_rroi:MLP+RRoI gnn:GNN gnn_global_boxes:GNN+G gnn_relative_boxes:GNN+R spagnn:SpAGNN; do
+for vl in mlp_rroi:MLP+RRoI gnn:GNN gnn_global_boxes:GNN+G gnn_relative_boxes:GNN+R spagnn:SpAGNN; do
   v=${vl%:*}; l=${vl#*:}
   runs="$V/avg36_20000/s2/$v+$V/avg36_20000/s3/$v"
   P="$P --point $l@1=$runs"
@@ -48,4 +49,16 @@ for vl in mlp:MLP mlp_rroi:MLP+RRoI gnn:GNN gnn_global_boxes:GNN+G gnn_relative_
     P="$P --point $l@$((s + 1))=$runs"
   done
 done
-$H curve $P --y-fit --x-label "training seeds in the mean" --title "20000 iterations, seeds 2+3" --out $T/stage2_seeds
+$H curve $P --y-fit --x-label "training seeds in the mean" --title "at 20000, seeds 2+3" --out $T/stage2_seeds
+
+# 4. On the ground-truth boxes (seeds 2 + 3 joined): the 20000-iteration second stages (training seeds 0 and 1
+#    as groups, seeds paired), the main job's spagnn_cpu, and the const-velocity baseline on the same boxes:
+#      harness validate --checkpoint CK --data data/sumo64_s{2,3} --val-frames 3600 --oracle-boxes --out data/val39o/s{2,3}/NAME
+#      harness validate --baseline const-velocity --data data/sumo64_s{2,3} --val-frames 3600 --out data/val39o/s{2,3}/const_velocity
+#    (CK: models/<v>_cpu for seed 0, spagnn: models/spagnn_stage2_cpu; data/avgseed37/s1/<v>_cpu for seed 1)
+O=data/val39o
+j() { echo "$O/s2/$1+$O/s3/$1"; }
+grp() { local g=""; for n in "$@"; do [ -e $O/s3/$n/frames.jsonl ] && g="$g${g:+,}$(j $n)"; done; echo $g; }
+$H compare --run SpAGNN=$(grp spagnn_s0 spagnn_s1) --run const-velocity=$(j const_velocity) \
+  --run MLP+RRoI=$(grp mlp_rroi_s0 mlp_rroi_s1) --run GNN=$(grp gnn_s0 gnn_s1) --run spagnn_cpu=$(j spagnn_cpu) \
+  --paired-seeds --all-pairs --out $T/true_boxes
