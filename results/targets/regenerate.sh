@@ -62,3 +62,8 @@ grp() { local g=""; for n in "$@"; do [ -e $O/s3/$n/frames.jsonl ] && g="$g${g:+
 $H compare --run SpAGNN=$(grp spagnn_s0 spagnn_s1) --run const-velocity=$(j const_velocity) \
   --run MLP+RRoI=$(grp mlp_rroi_s0 mlp_rroi_s1) --run GNN=$(grp gnn_s0 gnn_s1) --run spagnn_cpu=$(j spagnn_cpu) \
   --paired-seeds --all-pairs --out $T/true_boxes
+for r in 0-0.5 0.5-10 10-25 25-; do
+  $H compare --run SpAGNN=$(grp spagnn_s0 spagnn_s1) --run const-velocity=$(j const_velocity) \
+    --run MLP+RRoI=$(grp mlp_rroi_s0 mlp_rroi_s1) --run GNN=$(grp gnn_s0 gnn_s1) --run spagnn_cpu=$(j spagnn_cpu) \
+    --paired-seeds --true-speed $r --out $T/true_boxes/true_speed_$r
+done
