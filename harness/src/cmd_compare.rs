@@ -146,10 +146,10 @@ fn parse_run(spec: &str) -> Result<(String, Vec<Vec<PathBuf>>)> {
         Some((l, p)) if !l.is_empty() && !l.contains('/') => (Some(l.to_string()), p),
         _ => (None, spec),
     };
-    if paths.contains(',') && !Path::new(paths).exists() && label.is_none() {
+    let runs = parse_members(&format!("--run {spec}"), paths)?;
+    if runs.len() > 1 && label.is_none() {
         bail!("--run {spec}: a group of runs needs a label (--run LABEL=DIR,DIR,...)");
     }
-    let runs = parse_members(&format!("--run {spec}"), paths)?;
     let label = match label {
         Some(l) => l,
         None => {
@@ -163,7 +163,8 @@ fn parse_run(spec: &str) -> Result<(String, Vec<Vec<PathBuf>>)> {
 }
 
 /// The runs of `paths` (`DIR`, `DIR,DIR,...`, each member `DIR` or `DIR+DIR+...`) -> each run's frames.jsonl
-/// paths, one a set; `spec` is the whole argument with its flag (`--run ...`), for the messages. A path that exists as written is one set.
+/// paths, one a set. A path that exists as written is one set. `spec` is the whole argument with its flag
+/// (`--run ...`), for the messages.
 pub(crate) fn parse_members(spec: &str, paths: &str) -> Result<Vec<Vec<PathBuf>>> {
     let members: Vec<&str> = if Path::new(paths).exists() { vec![paths] } else { paths.split(',').collect() };
     let mut runs: Vec<Vec<PathBuf>> = Vec::with_capacity(members.len());

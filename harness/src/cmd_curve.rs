@@ -141,6 +141,11 @@ fn markdown(r: &CurveReport) -> String {
     md
 }
 
+/// The lowest and highest of `values` (infinite ends when there are none).
+fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+}
+
 /// One statistic's picture: a line per label through its points' means, and for a point of several runs a
 /// bar from its lowest to its highest run (drawn as an unlabelled two-point series).
 fn chart(r: &CurveReport, labels: &[String], k: usize, title: &str, y_fit: bool) -> Chart {
@@ -151,15 +156,14 @@ fn chart(r: &CurveReport, labels: &[String], k: usize, title: &str, y_fit: bool)
         let pts: Vec<&PointRow> = r.points.iter().filter(|p| &p.label == label).collect();
         series.push(Series { label: label.clone(), points: pts.iter().map(|p| (p.x, p.values[key])).collect(), rgb });
         for p in pts.iter().filter(|p| p.members.len() > 1) {
-            let (lo, hi) = p.members.iter().map(|m| m.values[key]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            let (lo, hi) = span(p.members.iter().map(|m| m.values[key]));
             series.push(Series { label: String::new(), points: vec![(p.x, lo), (p.x, hi)], rgb });
         }
     }
     let name = STATISTICS[k].2;
     let title = if title.is_empty() { name.to_string() } else { format!("{title}: {name}") };
     let y_range = if y_fit {
-        let ys = r.points.iter().flat_map(|p| p.members.iter().map(|m| m.values[key])).filter(|v| v.is_finite());
-        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (lo, hi) = span(r.points.iter().flat_map(|p| p.members.iter().map(|m| m.values[key])).filter(|v| v.is_finite()));
         let pad = if hi > lo { 0.08 * (hi - lo) } else { 1.0 };
         (lo.is_finite() && hi.is_finite()).then(|| (lo - pad, hi + pad))
     } else {
@@ -179,17 +183,25 @@ pub fn curve(a: &CurveArgs) -> Result<()> {
             bail!("two points of line `{l}` are at x = {x}: give a point several runs with --point {l}@{x}=RUN,RUN");
         }
     }
-    let runs: Vec<&Vec<PathBuf>> = specs.iter().flat_map(|s| s.2.iter()).collect();
+    // A run may stand in several points (a seed-0 run in every "first k seeds" point): each is scored once.
+    let mut runs: Vec<&Vec<PathBuf>> = Vec::new();
+    for sets in specs.iter().flat_map(|s| s.2.iter()) {
+        if !runs.contains(&sets) {
+            runs.push(sets);
+        }
+    }
     eprintln!("scoring {} runs ...", runs.len());
     let scored: Vec<(usize, usize, Values)> = runs.par_iter().map(|sets| score(sets, a.recall)).collect::<Result<_>>()?;
-    let mut scored = scored.into_iter();
+    let scored_of = |sets: &Vec<PathBuf>| scored[runs.iter().position(|r| *r == sets).expect("every run was scored")];
     let mut points: Vec<PointRow> = specs
         .iter()
         .map(|(label, x, members)| {
             let members: Vec<MemberRow> = members
                 .iter()
-                .zip(scored.by_ref())
-                .map(|(sets, (frames, num_matched, v))| MemberRow { sets: sets.clone(), frames, num_matched, values: as_map(&v) })
+                .map(|sets| {
+                    let (frames, num_matched, v) = scored_of(sets);
+                    MemberRow { sets: sets.clone(), frames, num_matched, values: as_map(&v) }
+                })
                 .collect();
             let mut mean = [0.0; 6];
             for (k, s) in STATISTICS.iter().enumerate() {
