@@ -10,12 +10,13 @@ T=results/targets
 #    at these commits of models/spagnn_cpu/), validated on seed 2's 3600 held-out frames (hdl64):
 #      git show C:models/spagnn_cpu/F > data/bb39/C/F  for F in config.json grid.json state.json model.bpk
 #      harness validate --checkpoint data/bb39/C --data data/sumo64_s2 --val-frames 3600 --out data/val39/s2/C
-#    98000 is the shipped model's own validation (data/val36/shipped/s2/spagnn_cpu).
+#    98000 is its own validation (data/val36/shipped/s2/spagnn_cpu); 112000, shipped in the fortieth session, is
+#    data/ft40/avg's (data/val40.sh: harness validate --checkpoint data/ft40/avg --data data/sumo64_s2 ...).
 P=""
 for ci in 79a4ad3:4000 3e52735:15943 ab25c78:19768 ae7b919:45549 e59a24a:65633 69bf5d8:83000; do
   P="$P --point spagnn_cpu@${ci#*:}=data/val39/s2/${ci%:*}"
 done
-$H curve $P --point spagnn_cpu@98000=data/val36/shipped/s2/spagnn_cpu \
+$H curve $P --point spagnn_cpu@98000=data/val36/shipped/s2/spagnn_cpu --point spagnn_cpu@112000=data/val40/avg/sumo64_s2 \
   --x-label "backbone training iterations" --title "spagnn_cpu, seed 2, hdl64" --out $T/backbone
 
 # 2. The second stages' budget on the shipped backbone (seed 0, seed 2's frames): the shipped 12000 weights, the
@@ -55,15 +56,17 @@ $H curve $P --y-fit --x-label "training seeds in the mean" --title "at 20000, se
 #    as groups, seeds paired), the main job's spagnn_cpu, and the const-velocity baseline on the same boxes:
 #      harness validate --checkpoint CK --data data/sumo64_s{2,3} --val-frames 3600 --oracle-boxes --out data/val39o/s{2,3}/NAME
 #      harness validate --baseline const-velocity --data data/sumo64_s{2,3} --val-frames 3600 --out data/val39o/s{2,3}/const_velocity
-#    (CK: models/<v>_cpu for seed 0, spagnn: models/spagnn_stage2_cpu; data/avgseed37/s1/<v>_cpu for seed 1)
+#    (CK: models/<v>_cpu for seed 0, spagnn: models/spagnn_stage2_cpu; data/avgseed37/s1/<v>_cpu for seed 1);
+#    spagnn_cpu is the shipped 112000 (fortieth session), in data/val40o/s{2,3}/spagnn_cpu.
 O=data/val39o
 j() { echo "$O/s2/$1+$O/s3/$1"; }
+cpu=data/val40o/s2/spagnn_cpu+data/val40o/s3/spagnn_cpu
 grp() { local g=""; for n in "$@"; do [ -e $O/s3/$n/frames.jsonl ] && g="$g${g:+,}$(j $n)"; done; echo $g; }
 $H compare --run SpAGNN=$(grp spagnn_s0 spagnn_s1) --run const-velocity=$(j const_velocity) \
-  --run MLP+RRoI=$(grp mlp_rroi_s0 mlp_rroi_s1) --run GNN=$(grp gnn_s0 gnn_s1) --run spagnn_cpu=$(j spagnn_cpu) \
+  --run MLP+RRoI=$(grp mlp_rroi_s0 mlp_rroi_s1) --run GNN=$(grp gnn_s0 gnn_s1) --run spagnn_cpu=$cpu \
   --paired-seeds --all-pairs --out $T/true_boxes
 for r in 0-0.5 0.5-10 10-25 25-; do
   $H compare --run SpAGNN=$(grp spagnn_s0 spagnn_s1) --run const-velocity=$(j const_velocity) \
-    --run MLP+RRoI=$(grp mlp_rroi_s0 mlp_rroi_s1) --run GNN=$(grp gnn_s0 gnn_s1) --run spagnn_cpu=$(j spagnn_cpu) \
+    --run MLP+RRoI=$(grp mlp_rroi_s0 mlp_rroi_s1) --run GNN=$(grp gnn_s0 gnn_s1) --run spagnn_cpu=$cpu \
     --paired-seeds --true-speed $r --out $T/true_boxes/true_speed_$r
 done

@@ -22,7 +22,7 @@ for v in ${VARIANTS:-spagnn}; do
       snap=data/snap35/$arm/$v/$it
       [ -e $snap/model.bpk ] && continue
       $H train $MIX $extra --turn-deg 45 --turn-fraction 0.5 --preset cpu --variant $v --out $out \
-        --init-backbone models/spagnn_cpu --freeze-backbone --iterations $it --schedule 1000,2000 \
+        --init-backbone models/spagnn_cpu_98000 --freeze-backbone --iterations $it --schedule 1000,2000 \
         --val-every 0 --val-frames 0 --checkpoint-every 250 --resume
       if [ $it -ge 14000 ]; then mkdir -p $snap.tmp && cp $out/model.bpk $out/config.json $out/state.json $out/grid.json $snap.tmp/ && rm -rf $snap && mv $snap.tmp $snap; fi
     done

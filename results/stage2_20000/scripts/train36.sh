@@ -25,7 +25,7 @@ for v in ${VARIANTS:-spagnn mlp_rroi gnn gnn_relative_boxes gnn_global_boxes mlp
     snap=data/snap36$SUF/$v/$it
     [ -e $snap/model.bpk ] && continue
     $H train $MIX --turn-deg 45 --turn-fraction 0.5 --preset cpu --variant $v --out $out \
-      --init-backbone models/spagnn_cpu --freeze-backbone --iterations $it --schedule 1000,2000 \
+      --init-backbone models/spagnn_cpu_98000 --freeze-backbone --iterations $it --schedule 1000,2000 \
       --val-every 0 --val-frames 0 --checkpoint-every 250 --resume
     if [ $it -ge $HALF ]; then mkdir -p $snap.tmp && cp $out/model.bpk $out/config.json $out/state.json $out/grid.json $snap.tmp/ && rm -rf $snap && mv $snap.tmp $snap; fi
   done

@@ -10,6 +10,8 @@ set -e
 cd /work/main
 H=${H:-data/bin36/harness}
 O=data/f16
+# The frozen backbone: iteration 98000 (models/spagnn_cpu until the fortieth session, kept as models/spagnn_cpu_98000).
+BB=${BB:-models/spagnn_cpu_98000}
 MIX="--data $O/sumo64_ul --extra-data $O/sumo64_rb --extra-data $O/sumo64_extra --extra-data $O/sumo64_extra2 --extra-data $O/sumo32_train --extra-data $O/sumo64_4wcf"
 COMMON="--turn-deg 45 --turn-fraction 0.5 --preset cpu --schedule 1000,2000 --val-every 0 --val-frames 0 --checkpoint-every 250"
 snap() { mkdir -p $2.tmp && cp $1/model.bpk $1/config.json $1/state.json $1/grid.json $2.tmp/ && rm -rf $2 && mv $2.tmp $2; }
@@ -21,7 +23,7 @@ for r in $RUNS; do
     for it in $(seq 8000 250 12000); do
       [ -e $SN/$it/model.bpk ] && continue
       res=""; [ -e $W/p1/state.json ] && res=--resume
-      $H train $MIX $COMMON --variant $v --out $W/p1 --seed $s --init-backbone models/spagnn_cpu --freeze-backbone --iterations $it $res
+      $H train $MIX $COMMON --variant $v --out $W/p1 --seed $s --init-backbone $BB --freeze-backbone --iterations $it $res
       snap $W/p1 $SN/$it
     done
     args=""; for it in $(seq 8000 250 12000); do args="$args --checkpoint $SN/$it"; done
@@ -35,7 +37,7 @@ for r in $RUNS; do
       [ -e $SN/$it/model.bpk ] && continue
       at=$(grep -m1 -o '"iteration": *[0-9]*' $W/p2/state.json | grep -o '[0-9]*$')
       if [ $at -lt $it ]; then
-        $H train $MIX $COMMON --variant $v --out $W/p2 --init-backbone models/spagnn_cpu --freeze-backbone --iterations $it --resume
+        $H train $MIX $COMMON --variant $v --out $W/p2 --init-backbone $BB --freeze-backbone --iterations $it --resume
       fi
       if [ $it -ge 18000 ]; then snap $W/p2 $SN/$it; fi
     done
