@@ -106,17 +106,19 @@ mod tests {
 
     /// The shipped second stages are different predictors, not one model under several names: on the same
     /// input, through the backbone each group shares (frozen, identical features), their forecasts for the same
-    /// three boxes differ pairwise. Table III's six share the main job's backbone (`spagnn_cpu`'s); Table I's
-    /// end-to-end rows share the one they were trained on (iteration 83000's, see models/README.md).
+    /// three boxes differ pairwise. Table III's six share iteration 98000's backbone (`spagnn_cpu_98000`, the
+    /// main job's model until the fortieth session); Table I's end-to-end rows share the one they were trained on
+    /// (iteration 83000's, see models/README.md).
     #[test]
     fn the_shipped_second_stages_forecast_differently_from_one_shared_backbone() {
-        let table3 = ["mlp", "mlp_rroi", "gnn", "gnn_global_boxes", "gnn_relative_boxes", "spagnn_stage2"];
-        second_stages_differ_on_one_backbone("Table III", Some("spagnn"), &table3);
-        second_stages_differ_on_one_backbone("Table I", None, &["e2e_slstm", "e2e_csp", "e2e_carnet"]);
+        let table3 =
+            ["mlp_cpu", "mlp_rroi_cpu", "gnn_cpu", "gnn_global_boxes_cpu", "gnn_relative_boxes_cpu", "spagnn_stage2_cpu"];
+        second_stages_differ_on_one_backbone("Table III", Some("spagnn_cpu_98000"), &table3);
+        second_stages_differ_on_one_backbone("Table I", None, &["e2e_slstm_cpu", "e2e_csp_cpu", "e2e_carnet_cpu"]);
     }
 
     /// Every row's backbone gives `backbone`'s features (the first row's when `None`), and the rows' forecasts
-    /// differ pairwise.
+    /// differ pairwise. Names are folders under `models/`.
     fn second_stages_differ_on_one_backbone(group: &str, backbone: Option<&str>, rows: &[&str]) {
         let root = traffic::pyenv::project_root().join("models");
         let device = spagnn::Compute::Flex.device().unwrap();
@@ -129,7 +131,7 @@ mod tests {
         ];
         let reference = backbone.unwrap_or(rows[0]);
         for (name, is_row) in backbone.into_iter().map(|b| (b, false)).chain(rows.iter().map(|r| (*r, true))) {
-            let loaded = spagnn::checkpoint::load(&root.join(format!("{name}_cpu")), &device, false).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let loaded = spagnn::checkpoint::load(&root.join(name), &device, false).unwrap_or_else(|e| panic!("{name}: {e}"));
             let c = &loaded.config;
             let (nx, ny) = (c.input.nx, c.input.ny);
             // Occupied columns under the three boxes in every sweep and height slice; an empty map.
