@@ -189,6 +189,34 @@ fn the_model_overfits_two_recorded_frames() {
     assert_eq!(state["iteration"].as_u64(), Some(160), "{state}");
     let commands = state["command"].as_str().expect("command");
     assert!(commands.lines().any(|l| l.starts_with("harness add-rays")) && commands.lines().any(|l| l.starts_with("harness add-free-space")), "widenings recorded: {state}");
+    // `harness add-refiner`: a box refiner with a zero last layer scores the same report; `train --resume`
+    // then trains it alone, and the detector's scores (what it finds) stay.
+    let refined = dir.join("refined");
+    ok(harness(&["add-refiner", "--checkpoint", model.to_str().expect("utf-8"), "--out", refined.to_str().expect("utf-8")]), "add-refiner");
+    let val_refined = dir.join("val_refined");
+    ok(harness(&["validate", "--checkpoint", refined.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--out", val_refined.to_str().expect("utf-8")]), "validate the new refiner");
+    let scored_refined: serde_json::Value = serde_json::from_slice(&fs::read(val_refined.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");
+    assert_eq!(scored_refined, scored, "an untrained refiner changed the report");
+    let twice = harness(&["add-refiner", "--checkpoint", refined.to_str().expect("utf-8"), "--out", dir.join("refined2").to_str().expect("utf-8")]);
+    assert!(!twice.status.success() && String::from_utf8_lossy(&twice.stderr).contains("already has a box refiner"), "{}", String::from_utf8_lossy(&twice.stderr));
+    assert!(!dir.join("refined2").exists(), "a refused add-refiner wrote its folder");
+    let from = serde_json::from_slice::<serde_json::Value>(&fs::read(refined.join("state.json")).expect("state.json")).expect("state JSON")["iteration"].as_u64().expect("iteration");
+    let to = (from + 20).to_string();
+    let mut args = vec!["train", "--data", set.to_str().expect("utf-8"), "--preset", "cpu", "--batch-size", "1", "--out", refined.to_str().expect("utf-8")];
+    args.extend(["--iterations", &to, "--only", only.to_str().expect("utf-8"), "--val-every", "0", "--val-frames", "0", "--base-lr", "5e-4", "--resume"]);
+    ok(harness(&args), "train the refiner");
+    let state: serde_json::Value = serde_json::from_slice(&fs::read(refined.join("state.json")).expect("state.json")).expect("state JSON");
+    let history = state["history"].as_array().expect("history");
+    let trained: Vec<&serde_json::Value> = history.iter().filter(|p| p["iteration"].as_u64().is_some_and(|i| i > from)).collect();
+    assert_eq!(trained.len(), 20, "{state}");
+    assert!(trained.iter().all(|p| p["cls"].as_f64() == Some(0.0) && p["nll"].as_f64() == Some(0.0)), "the refiner trains alone");
+    assert!(trained.iter().any(|p| p["refine"].as_f64().is_some_and(|v| v > 0.0)), "no refinement loss logged");
+    let val_trained = dir.join("val_refined_trained");
+    ok(harness(&["validate", "--checkpoint", refined.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--out", val_trained.to_str().expect("utf-8")]), "validate the trained refiner");
+    let score_list = |d: &std::path::Path| -> Vec<Vec<f64>> { frames(d).iter().map(|fr| fr["detections"].as_array().expect("detections").iter().map(|d| f(&d["score"])).collect()).collect() };
+    let box_list = |d: &std::path::Path| -> Vec<f64> { frames(d).iter().flat_map(|fr| fr["detections"].as_array().expect("detections").iter().map(|d| f(&d["box"]["x"])).collect::<Vec<_>>()).collect() };
+    assert_eq!(score_list(&val_trained), score_list(&val_refined), "refining changed what is detected");
+    assert_ne!(box_list(&val_trained), box_list(&val_refined), "the trained refiner moved no box");
     // A truncated checkpoint is refused in words by the loop.
     let weights = model.join("model.bpk");
     let bytes = fs::read(&weights).expect("weights");

@@ -337,6 +337,42 @@ fn finish_widened(what: &str, from: &Path, out: &Path, state: &spagnn::checkpoin
     Ok(())
 }
 
+/// `harness add-refiner`: a checkpoint with a box refiner to train.
+#[derive(Args)]
+pub struct AddRefinerArgs {
+    /// The checkpoint folder to start from (no refiner).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Output folder (new), as `add-rays` writes it, with `"refine"` and `"train": {"refine_only": true}` in
+    /// config.json.
+    #[arg(long)]
+    out: PathBuf,
+    /// Metres of the window ahead of and behind each box centre.
+    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().half_length_m)]
+    half_length_m: f32,
+    /// Metres of the window to each side.
+    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().half_width_m)]
+    half_width_m: f32,
+    /// Seed of the refiner's initial weights.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// `harness add-refiner`: the checkpoint with a box refiner whose last layer is zero (the same detections and
+/// forecasts as before); `train --resume` on the new folder trains the refiner alone.
+pub fn add_refiner(a: &AddRefinerArgs) -> Result<()> {
+    let command = command_line();
+    let refine = spagnn::config::RefineConfig { half_length_m: a.half_length_m, half_width_m: a.half_width_m, ..Default::default() };
+    let device = spagnn::Device::flex();
+    let state = spagnn::checkpoint::add_refiner(&a.checkpoint, &a.out, refine, a.seed, &device, &command).context("adding the box refiner")?;
+    if let Ok(grid) = std::fs::read(a.checkpoint.join("grid.json")) {
+        spagnn::checkpoint::write_atomic(&a.out.join("grid.json"), &grid)?;
+    }
+    loss_curve(&state.history, &a.out.join("loss_curve.png"))?;
+    eprintln!("add-refiner: {} -> {} (iteration {}, weights sha256 {}): a box refiner with a zero last layer; `train --resume --out {}` trains it alone", a.checkpoint.display(), a.out.display(), state.iteration, &state.model_sha256[..12], a.out.display());
+    Ok(())
+}
+
 /// `harness add-free-space`: a checkpoint that also reads the free-space channel.
 #[derive(Args)]
 pub struct AddFreeSpaceArgs {
@@ -652,6 +688,14 @@ fn loss_curve(history: &[LossPoint], path: &Path) -> Result<()> {
         Series { label: "box (smooth L1)".into(), points: smooth(&|p| p.reg), rgb: PALETTE[1] },
         Series { label: "trajectory NLL".into(), points: smooth(&|p| p.nll), rgb: PALETTE[2] },
     ];
+    // A refiner's term, where one was trained (its points only: zero before it was added).
+    let refined: Vec<LossPoint> = history.iter().filter(|p| p.refine != 0.0).copied().collect();
+    let mut series = series;
+    if !refined.is_empty() {
+        let w = (refined.len() / 100).max(1);
+        let points = refined.chunks(w).map(|c| (c.last().map(|p| p.iteration).unwrap_or(0) as f64, c.iter().map(|p| f64::from(p.refine)).sum::<f64>() / c.len() as f64)).collect();
+        series.push(Series { label: "box refinement (smooth L1)".into(), points, rgb: PALETTE[3] });
+    }
     // The first windows (an untrained model's NLL is in the hundreds) would flatten the rest: the y axis spans
     // the values after the first 5 % of the run.
     let after: Vec<f64> = series.iter().flat_map(|s| s.points.iter().skip(s.points.len() / 20).map(|p| p.1)).filter(|v| v.is_finite()).collect();
@@ -899,7 +943,11 @@ pub fn train(a: &TrainArgs) -> Result<()> {
             window.push(point);
             if window.len() >= 10 || trainer.iteration == a.iterations {
                 let m = |f: fn(&LossPoint) -> f32| window.iter().map(f).sum::<f32>() / window.len() as f32;
-                let msg = format!("loss {:.3} (cls {:.3} box {:.3} nll {:.2}) p_gt {:.1}", m(|p| p.total), m(|p| p.cls), m(|p| p.reg), m(|p| p.nll), cfg.gt_box_probability(trainer.iteration));
+                let msg = if cfg.train.refine_only {
+                    format!("refinement loss {:.4}", m(|p| p.refine))
+                } else {
+                    format!("loss {:.3} (cls {:.3} box {:.3} nll {:.2}) p_gt {:.1}", m(|p| p.total), m(|p| p.cls), m(|p| p.reg), m(|p| p.nll), cfg.gt_box_probability(trainer.iteration))
+                };
                 if !std::io::IsTerminal::is_terminal(&std::io::stderr()) && trainer.iteration % 50 < 10 {
                     // No progress bar in a log file: a line every 50 iterations instead.
                     eprintln!("train: iteration {}/{} {:.2} s/it {msg}", trainer.iteration, a.iterations, started.elapsed().as_secs_f64() / (trainer.iteration - start_it).max(1) as f64);

@@ -68,6 +68,8 @@ enum Command {
     AddRays(cmd_train::AddRaysArgs),
     /// A checkpoint widened by the free-space input channel (zero weights; fine-tune with `train --resume`).
     AddFreeSpace(cmd_train::AddFreeSpaceArgs),
+    /// A checkpoint with a box refiner added (zero last layer; `train --resume` trains the refiner alone).
+    AddRefiner(cmd_train::AddRefinerArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Differences between runs over the same frames (L2, collisions) with paired block-bootstrap intervals.
@@ -94,6 +96,7 @@ fn main() -> ExitCode {
         Command::Average(a) => cmd_train::average(&a),
         Command::AddRays(a) => cmd_train::add_rays(&a),
         Command::AddFreeSpace(a) => cmd_train::add_free_space(&a),
+        Command::AddRefiner(a) => cmd_train::add_refiner(&a),
         Command::Sweep(a) => cmd_sweep::sweep(&a),
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),

@@ -65,8 +65,15 @@ pub struct LossPoint {
     pub reg: f32,
     /// Trajectory NLL term.
     pub nll: f32,
+    /// Box refinement term (absent: no refiner).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub refine: f32,
     /// Weighted total.
     pub total: f32,
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 /// `state.json`.
@@ -403,6 +410,23 @@ fn widen_checkpoint(
     let mut state = loaded.state.clone();
     state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
     save(out, &cfg, &model, None, &state)
+}
+
+/// `harness add-refiner`: the checkpoint in `dir` with a fresh box refiner of `refine` ([`crate::refine`], its
+/// last layer zero: the same boxes as before; weights drawn from `seed`) and `train.refine_only` on, written into
+/// `out` as [`add_sensor_rays`] does, so that `train --resume` on `out` trains the refiner alone.
+pub fn add_refiner(dir: &Path, out: &Path, refine: crate::config::RefineConfig, seed: u64, device: &Device, command: &str) -> Result<TrainState, CheckpointError> {
+    widen_checkpoint(dir, out, command, device, |cfg, model| {
+        if cfg.refine.is_some() {
+            return Err("the model already has a box refiner".into());
+        }
+        let mut cfg = SpagnnConfig { refine: Some(refine), ..cfg.clone() };
+        cfg.train.refine_only = true;
+        cfg.validate().map_err(|e| e.to_string())?;
+        device.seed(seed);
+        let model = model.clone().with_refiner(&cfg, device).with_numbered_params();
+        Ok((cfg, model))
+    })
 }
 
 /// `harness add-rays`: the checkpoint in `dir` with sensor rays on ([`with_sensor_rays`]) written into `out`, a

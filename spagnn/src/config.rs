@@ -192,6 +192,29 @@ pub struct RroiRegion {
     pub pixel_m: f32,
 }
 
+/// Box refinement ([`crate::refine`]; not in the paper).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RefineConfig {
+    /// Metres of the window ahead of and behind the box centre, along its heading.
+    pub half_length_m: f32,
+    /// Metres of the window to each side.
+    pub half_width_m: f32,
+    /// Filters of its convolutions.
+    pub width: usize,
+    /// Hidden units of its 2-layer MLP.
+    pub hidden: usize,
+    /// Training: a detection learns a correction toward the true box it overlaps most, at a rotated IoU of at
+    /// least this.
+    pub match_iou: f64,
+}
+
+impl Default for RefineConfig {
+    /// A 12 x 6 m window (a car and its detection error with room), 32 filters, 128 hidden units, IoU 0.3.
+    fn default() -> Self {
+        Self { half_length_m: 6.0, half_width_m: 3.0, width: 32, hidden: 128, match_iou: 0.3 }
+    }
+}
+
 /// The relational second stage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GnnConfig {
@@ -232,6 +255,10 @@ pub struct TrainConfig {
     /// `Trainer::with_backbone_of`) get no gradient and the detection terms are logged, not optimized.
     #[serde(default)]
     pub freeze_backbone: bool,
+    /// Train the box refiner alone ([`crate::refine`]): the backbone, header and second stage get no gradient
+    /// and the loss is the refiner's (absent from `config.json`: off).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub refine_only: bool,
 }
 
 /// The whole model.
@@ -259,6 +286,10 @@ pub struct SpagnnConfig {
     /// in the paper (absent from `config.json`: off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free_space: Option<FreeSpaceConfig>,
+    /// Box refinement of the detections before the second stage ([`crate::refine`]). Not in the paper (absent
+    /// from `config.json`: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine: Option<RefineConfig>,
     /// LiDAR stream (the paper: layers 2, 2, 3, 6; filters 32, 64, 128, 256; strides 1, 2, 2, 2).
     pub lidar_stream: StreamConfig,
     /// Map stream (the paper: layers 2, 2, 3, 3; filters 16, 32, 64, 128; strides 1, 2, 2, 2).
@@ -318,6 +349,7 @@ impl SpagnnConfig {
             sensor_rays: false,
             sensor_ray_gain: 1.0,
             free_space: None,
+            refine: None,
             lidar_stream: StreamConfig { layers: [2, 2, 3, 6], widths: [32, 64, 128, 256], strides: [1, 2, 2, 2] },
             map_stream: StreamConfig { layers: [2, 2, 3, 3], widths: [16, 32, 64, 128], strides: [1, 2, 2, 2] },
             stem_stride: 2,
@@ -338,6 +370,7 @@ impl SpagnnConfig {
                 grad_clip: None,
                 seed: 0,
                 freeze_backbone: false,
+                refine_only: false,
             },
         }
     }
@@ -399,6 +432,18 @@ impl SpagnnConfig {
         }
         if let Some(f) = &self.free_space {
             f.validate(i).map_err(ConfigError::Invalid)?;
+        }
+        if let Some(r) = &self.refine {
+            let positive = |v: f32| v.is_finite() && v > 0.0;
+            if !(positive(r.half_length_m) && positive(r.half_width_m) && r.half_length_m >= i.voxel_m && r.half_width_m >= i.voxel_m) {
+                return bad(format!("refine: window {} x {} m must be at least a voxel ({} m) each way", r.half_length_m, r.half_width_m, i.voxel_m));
+            }
+            if r.width == 0 || r.hidden == 0 || !(r.match_iou > 0.0 && r.match_iou <= 1.0) {
+                return bad(format!("refine: width {} and hidden {} must be >= 1, match_iou {} in (0, 1]", r.width, r.hidden, r.match_iou));
+            }
+        }
+        if self.train.refine_only && self.refine.is_none() {
+            return bad("train.refine_only without a refiner (refine)".into());
         }
         if self.stem_stride == 0 || self.header_width == 0 || self.header_layers == 0 {
             return bad("stem_stride, header_layers and header_width must be >= 1".into());

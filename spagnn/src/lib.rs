@@ -7,6 +7,7 @@
 //!   smooth L1.
 //! - [`rroi`]: Rotated RoI Align (heading-aligned 41 x 25 m regions), built on `grid_sample_2d`.
 //! - [`transform`]: T_uv, moving an actor's output state into another actor's frame, over all pairs.
+//! - [`refine`]: the optional box refiner (not in the paper): a heading-aligned second look at each detection.
 //! - [`relational`]: CNN_R, the initial output state and the spatially-aware GNN (K shared steps, GRU, max).
 //! - [`loss`]: the trajectory negative log-likelihood (bivariate Gaussian + Von Mises) with a stable log I0.
 //! - [`model`]: the whole model, its multi-task loss with scheduled sampling, inference.
@@ -29,6 +30,7 @@ pub mod kernels;
 pub mod loss;
 pub mod model;
 pub mod norm_kernels;
+pub mod refine;
 pub mod pair_kernels;
 pub mod relational;
 pub mod rroi;

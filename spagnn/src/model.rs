@@ -9,6 +9,7 @@ use crate::backbone::{Backbone, HeaderOutput};
 use crate::config::{STEP_S, SpagnnConfig};
 use crate::detect::{Anchors, BevBox, Detection, candidates, decode, detection_loss, detection_targets, fuse, turn_back};
 use crate::loss::trajectory_nll;
+use crate::refine::{CORRECTION_DIM, Refiner};
 use crate::relational::SecondStage;
 use crate::transform::STATE_DIM;
 
@@ -83,6 +84,8 @@ pub struct LossTerms {
     pub reg: Tensor<1>,
     /// Trajectory NLL (mean over valid actor-steps).
     pub nll: Tensor<1>,
+    /// Box refinement (smooth L1 of the corrections, mean over matched detections); zero without a refiner.
+    pub refine: Tensor<1>,
     /// Weighted sum.
     pub total: Tensor<1>,
     /// Second-stage nodes that were detections (the rest ground-truth boxes), for logging.
@@ -96,23 +99,41 @@ pub struct LossTerms {
 pub struct Spagnn {
     backbone: Backbone,
     second: SecondStage,
+    /// The box refiner (`cfg.refine`), else `None`.
+    refiner: Option<Refiner>,
 }
 
 impl Spagnn {
     /// This model with `other`'s backbone and header (same preset and input: the variants differ in their
     /// second stage only).
     pub fn with_backbone_of(self, other: &Spagnn) -> Self {
-        Self { backbone: other.backbone.clone(), second: self.second }
+        Self { backbone: other.backbone.clone(), ..self }
     }
 
     /// This model with its backbone and header excluded from the gradient.
     pub fn freeze_backbone(self) -> Self {
-        Self { backbone: self.backbone.no_grad(), second: self.second }
+        Self { backbone: self.backbone.no_grad(), ..self }
+    }
+
+    /// This model with everything but its box refiner excluded from the gradient (`train.refine_only`).
+    pub fn freeze_all_but_refiner(self) -> Self {
+        Self { backbone: self.backbone.no_grad(), second: self.second.no_grad(), refiner: self.refiner }
+    }
+
+    /// This model (of `cfg`, without a refiner) with a fresh box refiner of `cfg.refine`, whose zero last layer
+    /// leaves every box where it was (see [`crate::refine`]); seed the device first for reproducible weights.
+    pub fn with_refiner(self, cfg: &SpagnnConfig, device: &Device) -> Self {
+        Self { refiner: cfg.refine.as_ref().map(|r| Refiner::new(cfg, r, device)), ..self }
+    }
+
+    /// Whether it refines its boxes.
+    pub fn refines(&self) -> bool {
+        self.refiner.is_some()
     }
 
     /// A freshly initialized model of `cfg` (seed the device first for reproducible weights).
     pub fn new(cfg: &SpagnnConfig, device: &Device) -> Self {
-        Self { backbone: Backbone::new(cfg, device), second: SecondStage::new(cfg, device) }
+        Self { backbone: Backbone::new(cfg, device), second: SecondStage::new(cfg, device), refiner: cfg.refine.as_ref().map(|r| Refiner::new(cfg, r, device)) }
     }
 
     /// This model with its parameters numbered in module order. burn draws each new parameter's id at random,
@@ -172,7 +193,13 @@ impl Spagnn {
     pub fn loss(&self, cfg: &SpagnnConfig, samples: &[&TrainSample], use_gt: &[bool], device: &Device) -> LossTerms {
         let inputs: Vec<&SampleInput> = samples.iter().map(|s| &s.input).collect();
         let (lidar, map) = Self::input_tensors(cfg, &inputs, device);
-        let out = self.header(lidar, map);
+        let out = self.header(lidar.clone(), map);
+        if cfg.train.refine_only {
+            let refine = self.refine_loss(cfg, samples, &out, lidar, device);
+            let zero = || Tensor::<1>::zeros([1], device);
+            return LossTerms { cls: zero(), reg: zero(), nll: zero(), total: refine.clone(), refine, detection_nodes: 0, nodes: 0 };
+        }
+        let refine = if self.refiner.is_some() { self.refine_loss(cfg, samples, &out, lidar, device) } else { Tensor::<1>::zeros([1], device) };
         let anchors = Anchors::new(cfg);
         let targets: Vec<_> = samples.iter().map(|s| detection_targets(&anchors, &s.actors.iter().map(|a| a.bbox).collect::<Vec<_>>())).collect();
         let det = detection_loss(out.logits.clone(), out.boxes.clone(), &targets, cfg.train.negative_ratio, cfg.train.min_negatives);
@@ -209,8 +236,59 @@ impl Spagnn {
         }
         let nll = nll_sum / (count.max(1) as f32);
         let [wc, wr, wn] = cfg.train.loss_weights;
-        let total = det.cls.clone() * wc + det.reg.clone() * wr + nll.clone() * wn;
-        LossTerms { cls: det.cls, reg: det.reg, nll, total, detection_nodes, nodes }
+        let total = det.cls.clone() * wc + det.reg.clone() * wr + nll.clone() * wn + refine.clone();
+        LossTerms { cls: det.cls, reg: det.reg, nll, refine, total, detection_nodes, nodes }
+    }
+
+    /// The refiner's loss on a batch: each detection (score >= 0.1, as the scheduled sampling's) whose rotated
+    /// IoU with its greedily matched true box is at least `refine.match_iou` learns the correction onto it
+    /// ([`crate::refine::target`]); smooth L1 with a 0.05 quadratic zone, mean over those detections. The
+    /// header's outputs and the input are constants here. Zero when no detection qualifies.
+    fn refine_loss(&self, cfg: &SpagnnConfig, samples: &[&TrainSample], out: &HeaderOutput, lidar: Tensor<4>, device: &Device) -> Tensor<1> {
+        let (Some(refiner), Some(rc)) = (&self.refiner, &cfg.refine) else { return Tensor::<1>::zeros([1], device) };
+        let detections = Self::detections(cfg, out, 0.1);
+        let mut sum = Tensor::<1>::zeros([1], device);
+        let mut count = 0usize;
+        for (s, sample) in samples.iter().enumerate() {
+            let gt: Vec<BevBox> = sample.actors.iter().map(|a| a.bbox).collect();
+            let mut dets = detections[s].clone();
+            dets.truncate(MAX_ACTORS);
+            let (boxes, owners) = match_detections(&dets, &gt);
+            let mut chosen = Vec::new();
+            let mut targets = Vec::new();
+            for (b, owner) in boxes.iter().zip(&owners) {
+                let Some(g) = owner else { continue };
+                if rotated_iou(&b.to_oriented(), &gt[*g].to_oriented()) < rc.match_iou {
+                    continue;
+                }
+                chosen.push(*b);
+                targets.extend(crate::refine::target(b, &gt[*g]));
+            }
+            if chosen.is_empty() {
+                continue;
+            }
+            let n = chosen.len();
+            let pred = refiner.corrections(lidar.clone().narrow(0, s, 1), out.features.clone().narrow(0, s, 1).detach(), &chosen);
+            let target = Tensor::<2>::from_data(TensorData::new(targets, [n, CORRECTION_DIM]), device);
+            sum = sum + crate::refine::smooth_l1(pred, target, 0.05) * (n as f32);
+            count += n;
+        }
+        sum / (count.max(1) as f32)
+    }
+
+    /// `dets` with their boxes refined (when this model has a refiner) from one sample's LiDAR input and
+    /// features.
+    fn refined(&self, dets: Vec<Detection>, lidar: Tensor<4>, features: Tensor<4>) -> Vec<Detection> {
+        let Some(refiner) = &self.refiner else { return dets };
+        if dets.is_empty() {
+            return dets;
+        }
+        let boxes: Vec<BevBox> = dets.iter().map(|d| d.bbox).collect();
+        let c: Vec<f32> = refiner.corrections(lidar, features, &boxes).into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+        if c.len() != dets.len() * CORRECTION_DIM {
+            return dets;
+        }
+        dets.into_iter().enumerate().map(|(i, d)| Detection { bbox: crate::refine::apply(&d.bbox, &c[i * CORRECTION_DIM..(i + 1) * CORRECTION_DIM]), ..d }).collect()
     }
 
     /// Inference on one sample: detections (score >= `cfg.detect.score_threshold`, at most [`MAX_ACTORS`]) and
@@ -231,9 +309,11 @@ impl Spagnn {
     fn infer_views_on_pool(&self, cfg: &SpagnnConfig, input: &SampleInput, turned: &[(SampleInput, f32)], device: &Device) -> Vec<DetectionForecast> {
         let d = &cfg.detect;
         let (lidar, map) = Self::input_tensors(cfg, &[input], device);
-        let out = self.header(lidar, map);
+        let out = self.header(lidar.clone(), map);
         if turned.is_empty() {
-            let dets = Self::detections(cfg, &out, d.score_threshold).remove(0);
+            let mut dets = Self::detections(cfg, &out, d.score_threshold).remove(0);
+            dets.truncate(MAX_ACTORS);
+            let dets = self.refined(dets, lidar, out.features.clone());
             return self.forecast(cfg, out.features, dets);
         }
         let anchors = Anchors::new(cfg);
@@ -244,7 +324,9 @@ impl Spagnn {
             views.push(Self::candidates(&anchors, &seen, d.top_k).into_iter().map(|c| Detection { bbox: turn_back(c.bbox, *theta), ..c }).collect());
         }
         // Validation makes every configuration with turns vote.
-        let dets = fuse(&views, d.nms_iou, d.vote_iou.unwrap_or(1.0), d.score_threshold);
+        let mut dets = fuse(&views, d.nms_iou, d.vote_iou.unwrap_or(1.0), d.score_threshold);
+        dets.truncate(MAX_ACTORS);
+        let dets = self.refined(dets, lidar, out.features.clone());
         self.forecast(cfg, out.features, dets)
     }
 

@@ -57,6 +57,17 @@ pub struct Trainer {
     pub fresh_optimizer: bool,
 }
 
+/// `model` with the parts `cfg.train` keeps still excluded from the gradient.
+fn frozen(cfg: &SpagnnConfig, model: Spagnn) -> Spagnn {
+    if cfg.train.refine_only {
+        model.freeze_all_but_refiner()
+    } else if cfg.train.freeze_backbone {
+        model.freeze_backbone()
+    } else {
+        model
+    }
+}
+
 /// burn's Adam with its defaults (fused on `flex`, [`crate::adam`]), clipping gradients when configured.
 fn adam(cfg: &SpagnnConfig) -> ModuleOptimizer {
     let optim = ModuleOptimizer::from(crate::adam::FusedAdam::default());
@@ -79,7 +90,7 @@ impl Trainer {
         device.seed(cfg.train.seed);
         let model = Spagnn::new(&cfg, &device).with_numbered_params();
         drop(guard);
-        let model = if cfg.train.freeze_backbone { model.freeze_backbone() } else { model };
+        let model = frozen(&cfg, model);
         let optim = adam(&cfg);
         Self { config: cfg, model: Some(model), optim, device, iteration: 0, state: TrainState::default(), fresh_optimizer: true }
     }
@@ -104,7 +115,7 @@ impl Trainer {
         t.config.sensor_ray_gain = loaded.config.sensor_ray_gain;
         t.config.free_space = loaded.config.free_space;
         let model = t.model.take().expect("a new trainer has its model").with_backbone_of(&loaded.model).with_numbered_params();
-        t.model = Some(if t.config.train.freeze_backbone { model.freeze_backbone() } else { model });
+        t.model = Some(frozen(&t.config, model));
         Ok(t)
     }
 
@@ -122,7 +133,7 @@ impl Trainer {
             })?,
             None => optim,
         };
-        let model = if loaded.config.train.freeze_backbone { loaded.model.freeze_backbone() } else { loaded.model };
+        let model = frozen(&loaded.config, loaded.model);
         Ok(Self { config: loaded.config, model: Some(model), optim, device, iteration: loaded.state.iteration, state: loaded.state, fresh_optimizer })
     }
 
@@ -148,8 +159,8 @@ impl Trainer {
         let use_gt: Vec<bool> = samples.iter().map(|_| rng.random_bool(p)).collect();
         let terms = self.model().loss(&self.config, samples, &use_gt, &self.device);
         let scalar = |t: &burn::tensor::Tensor<1>| t.clone().into_data().convert::<f32>().try_to_vec::<f32>().ok().and_then(|v| v.first().copied()).unwrap_or(f32::NAN);
-        let (cls, reg, nll) = (scalar(&terms.cls), scalar(&terms.reg), scalar(&terms.nll));
-        for (term, value) in [("cls", cls), ("reg", reg), ("nll", nll)] {
+        let (cls, reg, nll, refine) = (scalar(&terms.cls), scalar(&terms.reg), scalar(&terms.nll), scalar(&terms.refine));
+        for (term, value) in [("cls", cls), ("reg", reg), ("nll", nll), ("refine", refine)] {
             if !value.is_finite() {
                 return Err(TrainError::NonFinite { iteration: self.iteration + 1, term, value });
             }
@@ -165,7 +176,7 @@ impl Trainer {
             self.model = Some(self.optim.step(lr, model, grads));
         }
         self.iteration += 1;
-        let point = LossPoint { iteration: self.iteration, cls, reg, nll, total };
+        let point = LossPoint { iteration: self.iteration, cls, reg, nll, refine, total };
         self.state.history.push(point);
         Ok((point, use_gt))
     }
@@ -260,6 +271,54 @@ mod tests {
     fn err_text(t: &Trainer, s: &TrainSample) -> String {
         let mut t2 = Trainer { config: t.config.clone(), model: t.model.clone(), optim: adam(&t.config), device: t.device.clone(), iteration: t.iteration, state: TrainState::default(), fresh_optimizer: true };
         t2.step(&[s]).err().map(|e| e.to_string()).unwrap_or_default()
+    }
+
+    #[test]
+    fn an_added_refiner_learns_alone_and_changes_nothing_before_it_has() {
+        let device = Device::flex();
+        let s = sample(5.0);
+        let mut a = Trainer::new(SpagnnConfig::tiny(input()), &device);
+        for _ in 0..3 {
+            a.step(&[&s]).unwrap();
+        }
+        let dir = tmp("refine-src");
+        a.save(&dir).unwrap();
+        let out = tmp("refine-out");
+        let rc = crate::config::RefineConfig { half_length_m: 3.0, half_width_m: 1.6, width: 8, hidden: 16, match_iou: 0.01 };
+        checkpoint::add_refiner(&dir, &out, rc, 0, &device, "test").unwrap();
+        assert!(checkpoint::add_refiner(&out, &tmp("refine-twice"), crate::config::RefineConfig::default(), 0, &device, "test").is_err(), "one refiner");
+        let plain = Device::flex();
+        let cfg = checkpoint::load_config(&out).unwrap();
+        assert!(cfg.train.refine_only && cfg.refine.is_some());
+        let boxes = |m: &Spagnn| m.infer(&cfg, &s.input, &plain).into_iter().map(|d| d.detection.bbox).collect::<Vec<_>>();
+        let logits = |m: &Spagnn| {
+            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
+            m.header(l, mp).logits.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
+        };
+        let states = |m: &Spagnn| {
+            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
+            m.forecast_states(m.header(l, mp).features, &[s.actors[0].bbox]).into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
+        };
+        let base = a.inference_model();
+        let mut b = Trainer::resume(&out, &device).unwrap();
+        let (before, refined) = (boxes(&base), boxes(&b.inference_model()));
+        assert!(!before.is_empty(), "the tiny model detects something");
+        assert_eq!(before.len(), refined.len());
+        for (p, q) in before.iter().zip(&refined) {
+            assert!((p.x - q.x).abs() < 1e-6 && (p.y - q.y).abs() < 1e-6 && (p.heading - q.heading).sin().abs() < 1e-6 && p.length == q.length, "{p:?} {q:?}");
+        }
+        let mut refine_losses = Vec::new();
+        for _ in 0..5 {
+            let (point, _) = b.step(&[&s]).unwrap();
+            assert_eq!((point.cls, point.reg, point.nll), (0.0, 0.0, 0.0), "refine_only optimizes the refiner's term alone");
+            refine_losses.push(point.refine);
+        }
+        assert!(refine_losses[0] > 0.0, "{refine_losses:?}");
+        let m = b.inference_model();
+        assert_eq!(logits(&m), logits(&base), "the backbone does not move");
+        assert_eq!(states(&m), states(&base), "nor does the second stage");
+        assert_ne!(boxes(&m), before, "the boxes move");
+        let _ = (std::fs::remove_dir_all(dir), std::fs::remove_dir_all(out));
     }
 
     #[test]
