@@ -206,12 +206,21 @@ pub struct RefineConfig {
     /// Training: a detection learns a correction toward the true box it overlaps most, at a rotated IoU of at
     /// least this.
     pub match_iou: f64,
+    /// Training: only detections scoring at least this learn (the boxes AP at a useful recall is made of; the
+    /// low-scored rest, partial views and duplicates, have errors of their own kind).
+    #[serde(default = "default_refine_min_score")]
+    pub min_score: f32,
+}
+
+fn default_refine_min_score() -> f32 {
+    0.1
 }
 
 impl Default for RefineConfig {
-    /// A 12 x 6 m window (a car and its detection error with room), 32 filters, 128 hidden units, IoU 0.3.
+    /// A 12 x 6 m window (a car and its detection error with room), 32 filters, 128 hidden units; detections
+    /// scoring >= 0.5 matched at IoU >= 0.5 learn.
     fn default() -> Self {
-        Self { half_length_m: 6.0, half_width_m: 3.0, width: 32, hidden: 128, match_iou: 0.3 }
+        Self { half_length_m: 6.0, half_width_m: 3.0, width: 32, hidden: 128, match_iou: 0.5, min_score: 0.5 }
     }
 }
 
@@ -438,8 +447,8 @@ impl SpagnnConfig {
             if !(positive(r.half_length_m) && positive(r.half_width_m) && r.half_length_m >= i.voxel_m && r.half_width_m >= i.voxel_m) {
                 return bad(format!("refine: window {} x {} m must be at least a voxel ({} m) each way", r.half_length_m, r.half_width_m, i.voxel_m));
             }
-            if r.width == 0 || r.hidden == 0 || !(r.match_iou > 0.0 && r.match_iou <= 1.0) {
-                return bad(format!("refine: width {} and hidden {} must be >= 1, match_iou {} in (0, 1]", r.width, r.hidden, r.match_iou));
+            if r.width == 0 || r.hidden == 0 || !(r.match_iou > 0.0 && r.match_iou <= 1.0) || !(r.min_score >= 0.0 && r.min_score < 1.0) {
+                return bad(format!("refine: width {} and hidden {} must be >= 1, match_iou {} in (0, 1], min_score {} in [0, 1)", r.width, r.hidden, r.match_iou, r.min_score));
             }
         }
         if self.train.refine_only && self.refine.is_none() {

@@ -240,13 +240,13 @@ impl Spagnn {
         LossTerms { cls: det.cls, reg: det.reg, nll, refine, total, detection_nodes, nodes }
     }
 
-    /// The refiner's loss on a batch: each detection (score >= 0.1, as the scheduled sampling's) whose rotated
-    /// IoU with its greedily matched true box is at least `refine.match_iou` learns the correction onto it
+    /// The refiner's loss on a batch: each detection scoring at least `refine.min_score` whose rotated IoU with
+    /// its greedily matched true box is at least `refine.match_iou` learns the correction onto it
     /// ([`crate::refine::target`]); smooth L1 with a 0.05 quadratic zone, mean over those detections. The
     /// header's outputs and the input are constants here. Zero when no detection qualifies.
     fn refine_loss(&self, cfg: &SpagnnConfig, samples: &[&TrainSample], out: &HeaderOutput, lidar: Tensor<4>, device: &Device) -> Tensor<1> {
         let (Some(refiner), Some(rc)) = (&self.refiner, &cfg.refine) else { return Tensor::<1>::zeros([1], device) };
-        let detections = Self::detections(cfg, out, 0.1);
+        let detections = Self::detections(cfg, out, rc.min_score);
         let mut sum = Tensor::<1>::zeros([1], device);
         let mut count = 0usize;
         for (s, sample) in samples.iter().enumerate() {

@@ -8,6 +8,12 @@
 //! regresses a correction `(dx, dy, dheading, dln l, dln w)` in the box's frame, as the second stages of
 //! two-stage detectors do (Faster R-CNN, PointRCNN). Scores, and so what is detected, do not change.
 //!
+//! The crop is turned into the box's frame, so by itself it would not say where the sensor is, and a car seen by
+//! its near face alone is a line of points whose body could lie on either side. The MLP therefore also reads
+//! the box's size and where the LiDAR (the BEV origin) lies seen from the box: its unit direction in the box
+//! frame, its range, and the box centre's azimuth about the LiDAR (which fixes when in the 0.1 s spin the box
+//! was scanned: the rolling shutter, models/README "Where AP 0.7 is lost").
+//!
 //! Its last layer starts at zero, so a refiner added to a trained checkpoint ([`Spagnn::with_refiner`]) leaves
 //! every box where it was until it is trained (`harness add-refiner`, then `train --resume`, which trains the
 //! refiner alone: the backbone and second stage are frozen).
@@ -27,6 +33,10 @@ use crate::rroi::{Rroi, RroiConfig};
 /// Values of a correction: `dx, dy` (metres, along and across the box), `dheading` (radians), `dln length`,
 /// `dln width`.
 pub const CORRECTION_DIM: usize = 5;
+
+/// Box features the MLP reads beside the crops: ln(length / 4.5 m), ln(width / 2 m), the LiDAR's unit direction
+/// in the box frame (2), its range / 50 m, the cosine and sine of the box centre's azimuth about the LiDAR.
+pub const BOX_INPUTS: usize = 7;
 
 /// Corrections are bounded: at most this many metres along or across, radians of turn, or natural-log units of
 /// size (the raw outputs pass through `tanh`). A detection matched at IoU 0.3 is rarely further off.
@@ -88,7 +98,7 @@ impl Refiner {
         let joint = ConvGn::new(2 * w, 2 * w, 3, 1, device);
         let (ch, cw) = feature_crop.output_size();
         let (grid_h, grid_w) = (fh.min(ch), fw.min(cw));
-        let fc = LinearConfig::new(2 * w * grid_h * grid_w + 2, r.hidden).init(device);
+        let fc = LinearConfig::new(2 * w * grid_h * grid_w + BOX_INPUTS, r.hidden).init(device);
         let mut out = LinearConfig::new(r.hidden, CORRECTION_DIM).init(device);
         // Zero at the start: an added refiner changes nothing until it learns.
         out.weight = out.weight.map(|t| t.zeros_like());
@@ -113,12 +123,23 @@ impl Refiner {
         let n = boxes.len();
         let [_, c, _, _] = x.dims();
         let flat = x.reshape([n, c * gh * gw]);
-        let size: Vec<f32> = boxes.iter().flat_map(|b| [(b.length / 4.5).max(1e-3).ln(), (b.width / 2.0).max(1e-3).ln()]).collect();
-        let size = Tensor::<2>::from_data(TensorData::new(size, [n, 2]), &device);
-        let raw = self.out.forward(relu(self.fc.forward(Tensor::cat(vec![flat, size], 1))));
+        let inputs: Vec<f32> = boxes.iter().flat_map(box_inputs).collect();
+        let inputs = Tensor::<2>::from_data(TensorData::new(inputs, [n, BOX_INPUTS]), &device);
+        let raw = self.out.forward(relu(self.fc.forward(Tensor::cat(vec![flat, inputs], 1))));
         let scale = Tensor::<2>::from_data(TensorData::new(vec![MAX_SHIFT_M, MAX_SHIFT_M, MAX_TURN_RAD, MAX_LN_SIZE, MAX_LN_SIZE], [1, CORRECTION_DIM]), &device);
         tanh(raw) * scale
     }
+}
+
+/// The [`BOX_INPUTS`] features of a box (BEV frame, LiDAR at the origin).
+pub fn box_inputs(b: &BevBox) -> [f32; BOX_INPUTS] {
+    let (cos, sin) = (b.heading.cos(), b.heading.sin());
+    let r = b.x.hypot(b.y);
+    // The LiDAR, seen from the box centre, in the box frame.
+    let (sx, sy) = (-(cos * b.x + sin * b.y), -(-sin * b.x + cos * b.y));
+    let (ux, uy) = if r > 1e-3 { (sx / r, sy / r) } else { (0.0, 0.0) };
+    let (ax, ay) = if r > 1e-3 { (b.x / r, b.y / r) } else { (1.0, 0.0) };
+    [(b.length / 4.5).max(1e-3).ln(), (b.width / 2.0).max(1e-3).ln(), ux, uy, r / 50.0, ax, ay]
 }
 
 /// `b` moved by the correction `c` (`dx, dy` in its frame, `dheading`, `dln length`, `dln width`).
@@ -196,7 +217,7 @@ mod tests {
     #[test]
     fn a_new_refiner_moves_no_box_and_its_corrections_are_bounded() {
         let device = Device::flex();
-        let cfg = SpagnnConfig { refine: Some(RefineConfig { half_length_m: 3.0, half_width_m: 1.6, width: 8, hidden: 16, match_iou: 0.3 }), ..SpagnnConfig::tiny(input()) };
+        let cfg = SpagnnConfig { refine: Some(RefineConfig { half_length_m: 3.0, half_width_m: 1.6, width: 8, hidden: 16, match_iou: 0.3, min_score: 0.1 }), ..SpagnnConfig::tiny(input()) };
         cfg.validate().unwrap();
         let r = Refiner::new(&cfg, cfg.refine.as_ref().unwrap(), &device);
         let (fh, fw) = cfg.feature_size();
@@ -211,6 +232,45 @@ mod tests {
         r.out.bias = r.out.bias.map(|p| p.map(|t| t.ones_like() * 100.0));
         let c = r.corrections(lidar, features, &boxes).into_data().convert::<f32>().try_to_vec::<f32>().unwrap();
         assert!((c[0] - MAX_SHIFT_M).abs() < 1e-4 && (c[2] - MAX_TURN_RAD).abs() < 1e-4 && (c[4] - MAX_LN_SIZE).abs() < 1e-4, "{c:?}");
+    }
+
+    #[test]
+    fn the_lidar_crop_is_centred_on_the_box_and_turned_with_it() {
+        let device = Device::flex();
+        let cfg = SpagnnConfig { refine: Some(RefineConfig { half_length_m: 3.0, half_width_m: 1.6, width: 8, hidden: 16, match_iou: 0.3, min_score: 0.1 }), ..SpagnnConfig::tiny(input()) };
+        let r = Refiner::new(&cfg, cfg.refine.as_ref().unwrap(), &device);
+        let i = input();
+        // One occupied voxel column in channel 2 at x in [2.0, 2.4), y in [0.8, 1.2): cell (ix 25, iy 14).
+        let mut v = vec![0.0f32; 4 * i.ny * i.nx];
+        v[2 * i.ny * i.nx + 14 * i.nx + 25] = 1.0;
+        let lidar = Tensor::<4>::from_data(TensorData::new(v, [1, 4, i.ny, i.nx]), &device);
+        // A box facing +y centred 1 m behind the voxel (along +y): the voxel is 1 m ahead of the centre.
+        let b = BevBox { x: 2.2, y: 0.0, heading: std::f32::consts::FRAC_PI_2, length: 4.5, width: 2.0 };
+        let crop = r.lidar_crop.forward(lidar, boxes_tensor(&[b], &device).unsqueeze_dim::<3>(0));
+        let [n, c, h, w] = crop.dims();
+        assert_eq!((n, c, h, w), (1, 4, 15, 8));
+        let vals = crop.into_data().convert::<f32>().try_to_vec::<f32>().unwrap();
+        let plane = &vals[2 * h * w..3 * h * w];
+        let (best, _) = plane.iter().enumerate().fold((0, f32::MIN), |acc, (k, &x)| if x > acc.1 { (k, x) } else { acc });
+        // Row r lies -3 + (r + 0.5) 0.4 m ahead: 1 m ahead is row 9 (centre 0.8 m) or 10 (1.2 m); column q lies
+        // -1.6 + (q + 0.5) 0.4 m to the left: the voxel is straight ahead, columns 3 or 4.
+        let (row, col) = (best / w, best % w);
+        assert!((9..=10).contains(&row) && (3..=4).contains(&col), "peak at row {row} col {col}: {plane:?}");
+        assert!(vals[..2 * h * w].iter().all(|x| *x == 0.0), "other channels stay empty");
+    }
+
+    #[test]
+    fn the_box_inputs_say_where_the_lidar_is() {
+        // A car 20 m ahead facing the LiDAR (heading 180 deg): the LiDAR is straight ahead of it, 20 m away, at
+        // azimuth 0.
+        let b = BevBox { x: 20.0, y: 0.0, heading: std::f32::consts::PI, length: 4.5, width: 2.0 };
+        let v = box_inputs(&b);
+        assert!(v[0].abs() < 1e-6 && v[1].abs() < 1e-6, "{v:?}");
+        assert!((v[2] - 1.0).abs() < 1e-5 && v[3].abs() < 1e-5 && (v[4] - 0.4).abs() < 1e-6, "{v:?}");
+        assert!((v[5] - 1.0).abs() < 1e-6 && v[6].abs() < 1e-6, "{v:?}");
+        // To the left of the LiDAR, facing +x: the LiDAR is to its right (-y in its frame).
+        let v = box_inputs(&BevBox { x: 0.0, y: 10.0, heading: 0.0, length: 4.5, width: 2.0 });
+        assert!(v[2].abs() < 1e-6 && (v[3] + 1.0).abs() < 1e-6 && v[5].abs() < 1e-6 && (v[6] - 1.0).abs() < 1e-6, "{v:?}");
     }
 
     #[test]

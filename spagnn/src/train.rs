@@ -284,7 +284,7 @@ mod tests {
         let dir = tmp("refine-src");
         a.save(&dir).unwrap();
         let out = tmp("refine-out");
-        let rc = crate::config::RefineConfig { half_length_m: 3.0, half_width_m: 1.6, width: 8, hidden: 16, match_iou: 0.01 };
+        let rc = crate::config::RefineConfig { half_length_m: 3.0, half_width_m: 1.6, width: 8, hidden: 16, match_iou: 0.01, min_score: 0.1 };
         checkpoint::add_refiner(&dir, &out, rc, 0, &device, "test").unwrap();
         assert!(checkpoint::add_refiner(&out, &tmp("refine-twice"), crate::config::RefineConfig::default(), 0, &device, "test").is_err(), "one refiner");
         let plain = Device::flex();
