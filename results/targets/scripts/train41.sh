@@ -2,7 +2,8 @@
 # Session 41: a box refiner (spagnn/src/refine.rs) on the shipped 112000, trained alone (backbone, header and
 # second stage frozen) on gen41.sh's scenes, which the backbone never trained on (on its own training mix the
 # refiner's loss stayed flat: it saw memorized boxes). lr 1e-3 to 120000, 3e-4 to 124000, 1e-4 to 126000;
-# snapshots every 2000, then every 1000 from 122000; the mean of 122000 ... 126000. No turned scenes: the
+# snapshots every 2000, then every 1000 from 122000; the mean of 122000 ... 124000 (one rate: `average` refuses
+# checkpoints whose config.json differ, and the rate is in it). No turned scenes: the
 # refiner reads each box's azimuth about the LiDAR, which fixes when the spin scanned it, and a turned scene
 # would break that tie. (The first try, without the LiDAR's place among its inputs and with half the scenes
 # turned, learned nothing in 8000 iterations: data/ref41b, 600 frames of seed 2, AP 0.7 0.857 against 0.858.
@@ -29,6 +30,6 @@ for it in $(seq 113000 1000 126000); do
   if [ $it -ge 122000 ] || [ $((it % 2000)) -eq 0 ]; then snap $W $SN/$it; fi
   echo "at $it $(date)"
 done
-args=""; for it in $(seq 122000 1000 126000); do args="$args --checkpoint $SN/$it"; done
+args=""; for it in $(seq 122000 1000 124000); do args="$args --checkpoint $SN/$it"; done
 [ -e data/ref41/avg/model.bpk ] || { $H average $args --out data/ref41/avg.tmp && mv data/ref41/avg.tmp data/ref41/avg; }
 echo "train41 done $(date)"
