@@ -190,9 +190,12 @@ fn the_model_overfits_two_recorded_frames() {
     let commands = state["command"].as_str().expect("command");
     assert!(commands.lines().any(|l| l.starts_with("harness add-rays")) && commands.lines().any(|l| l.starts_with("harness add-free-space")), "widenings recorded: {state}");
     // `harness add-refiner`: a box refiner with a zero last layer scores the same report; `train --resume`
-    // then trains it alone, and the detector's scores (what it finds) stay.
+    // then trains it alone, and the detector's scores (what it finds) stay. The overfitted model's scores are
+    // low, so every detection at IoU 0.3 learns.
     let refined = dir.join("refined");
-    ok(harness(&["add-refiner", "--checkpoint", model.to_str().expect("utf-8"), "--out", refined.to_str().expect("utf-8")]), "add-refiner");
+    ok(harness(&["add-refiner", "--checkpoint", model.to_str().expect("utf-8"), "--out", refined.to_str().expect("utf-8"), "--min-score", "0.05", "--match-iou", "0.3"]), "add-refiner");
+    let refined_cfg: serde_json::Value = serde_json::from_slice(&fs::read(refined.join("config.json")).expect("config.json")).expect("config JSON");
+    assert!(refined_cfg["refine"]["match_iou"].as_f64() == Some(0.3) && refined_cfg["train"]["refine_only"] == true, "{refined_cfg}");
     let val_refined = dir.join("val_refined");
     ok(harness(&["validate", "--checkpoint", refined.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--out", val_refined.to_str().expect("utf-8")]), "validate the new refiner");
     let scored_refined: serde_json::Value = serde_json::from_slice(&fs::read(val_refined.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");

@@ -353,6 +353,12 @@ pub struct AddRefinerArgs {
     /// Metres of the window to each side.
     #[arg(long, default_value_t = spagnn::config::RefineConfig::default().half_width_m)]
     half_width_m: f32,
+    /// Training: only detections scoring at least this learn.
+    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().min_score)]
+    min_score: f32,
+    /// Training: a detection learns toward the true box it overlaps most at a rotated IoU of at least this.
+    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().match_iou)]
+    match_iou: f64,
     /// Seed of the refiner's initial weights.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -362,7 +368,7 @@ pub struct AddRefinerArgs {
 /// forecasts as before); `train --resume` on the new folder trains the refiner alone.
 pub fn add_refiner(a: &AddRefinerArgs) -> Result<()> {
     let command = command_line();
-    let refine = spagnn::config::RefineConfig { half_length_m: a.half_length_m, half_width_m: a.half_width_m, ..Default::default() };
+    let refine = spagnn::config::RefineConfig { half_length_m: a.half_length_m, half_width_m: a.half_width_m, min_score: a.min_score, match_iou: a.match_iou, ..Default::default() };
     let device = spagnn::Device::flex();
     let state = spagnn::checkpoint::add_refiner(&a.checkpoint, &a.out, refine, a.seed, &device, &command).context("adding the box refiner")?;
     if let Ok(grid) = std::fs::read(a.checkpoint.join("grid.json")) {
