@@ -126,11 +126,6 @@ impl Spagnn {
         Self { refiner: cfg.refine.as_ref().map(|r| Refiner::new(cfg, r, device)), ..self }
     }
 
-    /// Whether it refines its boxes.
-    pub fn refines(&self) -> bool {
-        self.refiner.is_some()
-    }
-
     /// A freshly initialized model of `cfg` (seed the device first for reproducible weights).
     pub fn new(cfg: &SpagnnConfig, device: &Device) -> Self {
         Self { backbone: Backbone::new(cfg, device), second: SecondStage::new(cfg, device), refiner: cfg.refine.as_ref().map(|r| Refiner::new(cfg, r, device)) }

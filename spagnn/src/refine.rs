@@ -79,15 +79,7 @@ impl Refiner {
         // The feature crop is sampled on the grid the LiDAR crop's two stride-2 convolutions reach.
         let (lh, lw) = lidar_crop.output_size();
         let (fh, fw) = (lh.div_ceil(4), lw.div_ceil(4));
-        let feature_crop = RroiConfig::new()
-            .with_x_min_m(cfg.input.x_min_m)
-            .with_y_min_m(cfg.input.y_min_m)
-            .with_cell_m(cfg.feature_cell_m())
-            .with_ahead_m(r.half_length_m)
-            .with_behind_m(r.half_length_m)
-            .with_half_width_m(r.half_width_m)
-            .with_pixel_m(2.0 * r.half_length_m / fh as f32)
-            .init();
+        let feature_crop = crop(cfg.feature_cell_m(), 2.0 * r.half_length_m / fh as f32);
         let w = r.width;
         let lidar_convs = vec![
             ConvGn::new(cfg.input.lidar_channels, w, 3, 1, device),

@@ -241,6 +241,18 @@ mod tests {
         TrainSample { input: SampleInput { lidar, map: vec![0.0; i.map_channels * plane] }, actors: vec![ActorTarget { bbox, future, speed_mps: None }] }
     }
 
+    /// The header's logits of `s` (what a frozen backbone must keep).
+    fn header_logits(m: &Spagnn, cfg: &SpagnnConfig, s: &TrainSample, device: &Device) -> Vec<f32> {
+        let (l, mp) = Spagnn::input_tensors(cfg, &[&s.input], device);
+        m.header(l, mp).logits.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
+    }
+
+    /// The second stage's output states for the first actor's true box of `s`.
+    fn first_actor_states(m: &Spagnn, cfg: &SpagnnConfig, s: &TrainSample, device: &Device) -> Vec<f32> {
+        let (l, mp) = Spagnn::input_tensors(cfg, &[&s.input], device);
+        m.forecast_states(m.header(l, mp).features, &[s.actors[0].bbox]).into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
+    }
+
     fn tmp(name: &str) -> std::path::PathBuf {
         let d = std::env::temp_dir().join(format!("spagnn-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
@@ -291,14 +303,8 @@ mod tests {
         let cfg = checkpoint::load_config(&out).unwrap();
         assert!(cfg.train.refine_only && cfg.refine.is_some());
         let boxes = |m: &Spagnn| m.infer(&cfg, &s.input, &plain).into_iter().map(|d| d.detection.bbox).collect::<Vec<_>>();
-        let logits = |m: &Spagnn| {
-            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
-            m.header(l, mp).logits.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
-        };
-        let states = |m: &Spagnn| {
-            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
-            m.forecast_states(m.header(l, mp).features, &[s.actors[0].bbox]).into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
-        };
+        let logits = |m: &Spagnn| header_logits(m, &cfg, &s, &plain);
+        let states = |m: &Spagnn| first_actor_states(m, &cfg, &s, &plain);
         let base = a.inference_model();
         let mut b = Trainer::resume(&out, &device).unwrap();
         let (before, refined) = (boxes(&base), boxes(&b.inference_model()));
@@ -334,14 +340,8 @@ mod tests {
         cfg.variant = crate::Variant::Gnn;
         cfg.train.freeze_backbone = true;
         let plain = Device::flex();
-        let logits = |m: &Spagnn| {
-            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
-            m.header(l, mp).logits.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
-        };
-        let states = |m: &Spagnn| {
-            let (l, mp) = Spagnn::input_tensors(&cfg, &[&s.input], &plain);
-            m.forecast_states(m.header(l, mp).features, &[s.actors[0].bbox]).into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
-        };
+        let logits = |m: &Spagnn| header_logits(m, &cfg, &s, &plain);
+        let states = |m: &Spagnn| first_actor_states(m, &cfg, &s, &plain);
         let mut b = Trainer::with_backbone_of(cfg.clone(), &device, &dir).unwrap();
         let before = logits(&b.inference_model());
         assert_eq!(before, logits(&a.inference_model()), "the backbone is the checkpoint's");
