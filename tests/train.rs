@@ -3,6 +3,7 @@
 //! refusals of bad checkpoints.
 
 use std::fs;
+use std::path::Path;
 
 use crate::util::{harness, ok, scratch};
 
@@ -182,6 +183,23 @@ fn the_model_overfits_two_recorded_frames() {
     ok(harness(&["validate", "--checkpoint", free.to_str().expect("utf-8"), "--data", set.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--out", val_free.to_str().expect("utf-8")]), "validate the free-space model");
     let scored_free: serde_json::Value = serde_json::from_slice(&fs::read(val_free.join("metrics.json")).expect("metrics.json")).expect("metrics JSON");
     assert_eq!(scored_free, scored, "a zero free-space weight changed the report");
+    // `harness weights`: the widened stem reads the old channels with the old weights and the new ones with zero.
+    let stem = |c: &Path| -> Vec<serde_json::Value> {
+        let out = ok(harness(&["weights", "--checkpoint", c.to_str().expect("utf-8"), "--json"]), "weights --json");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("weights JSON");
+        v["lidar_stem"]["groups"].as_array().expect("groups").clone()
+    };
+    let mean = |g: &serde_json::Value| g["mean_abs"].as_array().expect("mean_abs").iter().map(|w| w.as_f64().expect("number")).sum::<f64>();
+    let (plain_stem, free_stem) = (stem(&model), stem(&free));
+    assert_eq!(free_stem.len(), plain_stem.len() + 2, "{free_stem:?}");
+    assert_eq!(&free_stem[..plain_stem.len()], &plain_stem[..], "the occupancy weights moved");
+    assert!(plain_stem.iter().all(|g| mean(g) > 0.0), "{plain_stem:?}");
+    assert!(free_stem[plain_stem.len()..].iter().all(|g| mean(g) == 0.0), "{free_stem:?}");
+    assert_eq!((free_stem[plain_stem.len()]["name"].as_str(), free_stem[plain_stem.len() + 1]["name"].as_str()), (Some("free space"), Some("sensor rays")));
+    let table = String::from_utf8_lossy(&ok(harness(&["weights", "--checkpoint", free.to_str().expect("utf-8")]), "weights").stdout).to_string();
+    assert!(table.contains("sweep 0 (0.0 s)") && table.contains("free space"), "{table}");
+    let missing = harness(&["weights", "--checkpoint", dir.join("no_such_checkpoint").to_str().expect("utf-8")]);
+    assert!(!missing.status.success() && String::from_utf8_lossy(&missing.stderr).contains("not a checkpoint folder"), "{}", String::from_utf8_lossy(&missing.stderr));
     let mut args = vec!["train", "--data", set.to_str().expect("utf-8"), "--preset", "cpu", "--batch-size", "1", "--out", free.to_str().expect("utf-8")];
     args.extend(["--iterations", "160", "--only", only.to_str().expect("utf-8"), "--val-ids", only.to_str().expect("utf-8"), "--schedule", "100000,200000", "--val-every", "0", "--resume"]);
     ok(harness(&args), "train --resume the widened model");
@@ -189,6 +207,8 @@ fn the_model_overfits_two_recorded_frames() {
     assert_eq!(state["iteration"].as_u64(), Some(160), "{state}");
     let commands = state["command"].as_str().expect("command");
     assert!(commands.lines().any(|l| l.starts_with("harness add-rays")) && commands.lines().any(|l| l.starts_with("harness add-free-space")), "widenings recorded: {state}");
+    // The fine-tune moved the new channels' weights off zero.
+    assert!(stem(&free)[plain_stem.len()..].iter().all(|g| mean(g) > 0.0), "the fine-tune left the new channels at zero");
     // `harness add-refiner`: a box refiner with a zero last layer scores the same report; `train --resume`
     // then trains it alone, and the detector's scores (what it finds) stay. The overfitted model's scores are
     // low, so every detection at IoU 0.3 learns.

@@ -400,17 +400,82 @@ pub struct AddFreeSpaceArgs {
 /// zero (the same detections and forecasts as before); `train --resume` on the new folder fine-tunes it.
 pub fn add_free_space(a: &AddFreeSpaceArgs) -> Result<()> {
     let command = command_line();
-    let grid = std::fs::read(a.checkpoint.join("grid.json")).ok();
-    let slices = match (a.slices, &grid) {
-        (Some(s), _) => s,
-        (None, Some(bytes)) => serde_json::from_slice::<sensor_sim::BevGrid>(bytes).with_context(|| format!("{}: not a grid", a.checkpoint.join("grid.json").display()))?.nz(),
-        (None, None) => bail!("{} has no grid.json: say the newest sweep's height slices with --slices", a.checkpoint.display()),
-    };
+    let slices = checkpoint_slices(&a.checkpoint, a.slices)?;
     let fs = spagnn::config::FreeSpaceConfig { azimuth_bins: a.azimuth_bins, ..spagnn::config::FreeSpaceConfig::for_slices(slices) };
     let device = spagnn::Device::flex();
     let state = spagnn::checkpoint::add_free_space(&a.checkpoint, &a.out, fs, &device, &command).context("adding the free-space channel")?;
     let reads = format!("the free-space map of the newest sweep's {slices} height slices ({} azimuth bins)", a.azimuth_bins);
     finish_widened("add-free-space", &a.checkpoint, &a.out, &state, &reads)
+}
+
+/// The height slices of one sweep: `slices` when given, else the checkpoint's `grid.json`.
+fn checkpoint_slices(checkpoint: &Path, slices: Option<usize>) -> Result<usize> {
+    if let Some(s) = slices {
+        return Ok(s);
+    }
+    let path = checkpoint.join("grid.json");
+    match std::fs::read(&path) {
+        Ok(bytes) => Ok(serde_json::from_slice::<sensor_sim::BevGrid>(&bytes).with_context(|| format!("{}: not a grid", path.display()))?.nz()),
+        Err(_) => bail!("{} has no grid.json: say one sweep's height slices with --slices", checkpoint.display()),
+    }
+}
+
+/// `harness weights`: how a checkpoint's first layer reads each input channel.
+#[derive(Args)]
+pub struct WeightsArgs {
+    /// The checkpoint folder.
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Height slices of one sweep; default: the checkpoint's grid.json.
+    #[arg(long)]
+    slices: Option<usize>,
+    /// One JSON object on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `harness weights`: the LiDAR stem's mean absolute weight per input channel, by sweep (newest first), free space
+/// and sensor rays ([`spagnn::weights`]): whether a trained network reads an added channel, and how much it reads
+/// each sweep of the history.
+pub fn weights(a: &WeightsArgs) -> Result<()> {
+    if !a.checkpoint.join(spagnn::checkpoint::STATE_FILE).is_file() {
+        bail!("{}: not a checkpoint folder (no {})", a.checkpoint.display(), spagnn::checkpoint::STATE_FILE);
+    }
+    let slices = checkpoint_slices(&a.checkpoint, a.slices)?;
+    let device = spagnn::Device::flex();
+    let loaded = spagnn::checkpoint::load(&a.checkpoint, &device, false).with_context(|| format!("loading the checkpoint {}", a.checkpoint.display()))?;
+    let groups = spagnn::weights::lidar_stem_inputs(&loaded.config, &loaded.model, slices).map_err(|e| anyhow::anyhow!("{}: {e}", a.checkpoint.display()))?;
+    let [outputs, inputs, kh, kw] = loaded.model.lidar_stem_kernel().dims();
+    if a.json {
+        let v = serde_json::json!({
+            "checkpoint": a.checkpoint.display().to_string(),
+            "iteration": loaded.state.iteration,
+            "model_sha256": loaded.model_sha256,
+            "lidar_stem": {"outputs": outputs, "inputs": inputs, "kernel": [kh, kw], "groups": groups},
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!(
+        "{} ({} {}, iteration {}, weights sha256 {})",
+        a.checkpoint.display(),
+        loaded.config.preset,
+        loaded.config.variant.name(),
+        loaded.state.iteration,
+        &loaded.model_sha256[..12]
+    );
+    println!("LiDAR stem: {outputs} outputs x {inputs} inputs x {kh} x {kw}; mean |weight| of each input channel over its outputs and taps");
+    println!("{:<18} {:>9} {:>9}  per channel", "input", "channels", "mean");
+    for g in &groups {
+        let name = match g.name.strip_prefix("sweep ").and_then(|t| t.parse::<f64>().ok()) {
+            Some(t) => format!("{} ({:.1} s)", g.name, if t == 0.0 { 0.0 } else { -t * scene::FRAME_DT_S }),
+            None => g.name.clone(),
+        };
+        let span = if g.mean_abs.len() == 1 { g.first.to_string() } else { format!("{}-{}", g.first, g.first + g.mean_abs.len() - 1) };
+        let each: Vec<String> = g.mean_abs.iter().map(|w| format!("{w:.4}")).collect();
+        println!("{name:<18} {span:>9} {:>9.4}  {}", g.mean(), each.join(" "));
+    }
+    Ok(())
 }
 
 /// This process's command line as `state.json` records it (`harness ...`).

@@ -70,6 +70,8 @@ enum Command {
     AddFreeSpace(cmd_train::AddFreeSpaceArgs),
     /// A checkpoint with a box refiner added (zero last layer; `train --resume` trains the refiner alone).
     AddRefiner(cmd_train::AddRefinerArgs),
+    /// How a checkpoint's first layer reads each input channel (by sweep, free space, sensor rays).
+    Weights(cmd_train::WeightsArgs),
     /// Recompute metrics.json (and its plots) from any frames.jsonl.
     Eval(cmd_eval::EvalArgs),
     /// Differences between runs over the same frames (L2, collisions) with paired block-bootstrap intervals.
@@ -97,6 +99,7 @@ fn main() -> ExitCode {
         Command::AddRays(a) => cmd_train::add_rays(&a),
         Command::AddFreeSpace(a) => cmd_train::add_free_space(&a),
         Command::AddRefiner(a) => cmd_train::add_refiner(&a),
+        Command::Weights(a) => cmd_train::weights(&a),
         Command::Sweep(a) => cmd_sweep::sweep(&a),
         Command::Merge(a) => cmd_sweep::merge(&a),
         Command::Eval(a) => cmd_eval::eval(&a),

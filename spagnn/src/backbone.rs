@@ -51,6 +51,11 @@ pub struct ConvGn {
 }
 
 impl ConvGn {
+    /// The convolution's kernel, `[cout, cin, k, k]`.
+    pub fn kernel(&self) -> Tensor<4> {
+        self.conv.weight.val()
+    }
+
     /// A `k x k` convolution of stride `stride`.
     pub fn new(cin: usize, cout: usize, k: usize, stride: usize, device: &Device) -> Self {
         Self { conv: conv(cin, cout, k, stride, false, device), norm: norm(cout, device) }
@@ -111,6 +116,11 @@ impl Stream {
         Self { stem, blocks }
     }
 
+    /// The stem's kernel, `[widths[0], cin, 3, 3]`.
+    pub fn stem_kernel(&self) -> Tensor<4> {
+        self.stem.kernel()
+    }
+
     /// Output channels: the sum of the blocks' widths.
     pub fn out_channels(cfg: &StreamConfig) -> usize {
         cfg.widths.iter().sum()
@@ -168,6 +178,12 @@ pub struct Backbone {
 }
 
 impl Backbone {
+    /// The LiDAR stream's stem kernel, `[width, SpagnnConfig::lidar_stem_channels, 3, 3]`: how the first layer
+    /// weighs each input channel (occupancy, then free space, then sensor rays).
+    pub fn lidar_stem_kernel(&self) -> Tensor<4> {
+        self.lidar.stem_kernel()
+    }
+
     /// The backbone of `cfg`.
     pub fn new(cfg: &SpagnnConfig, device: &Device) -> Self {
         let lidar = Stream::new(cfg.lidar_stem_channels(), &cfg.lidar_stream, cfg.stem_stride, device);

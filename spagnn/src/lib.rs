@@ -16,6 +16,7 @@
 //! - [`kernels`]: the convolutions (forward and gradients) and the RRoI sampling on `flex` as large GEMMs and
 //!   fused loops (a burn backend extension); [`pair_kernels`]: the GNN's per-pair T_uv features, fused;
 //!   [`norm_kernels`]: GroupNorm with its ReLU, fused.
+//! - [`weights`]: read-outs of a model's weights (how its first layer weighs each input channel).
 //! - [`compute`]: the burn backend the model runs on (`flex`; `libtorch`, `cuda`, `wgpu` behind features).
 
 pub mod adam;
@@ -36,6 +37,7 @@ pub mod relational;
 pub mod rroi;
 pub mod train;
 pub mod transform;
+pub mod weights;
 
 pub use config::{InputConfig, SpagnnConfig, Variant};
 pub use detect::{BevBox, Detection};

@@ -110,6 +110,11 @@ impl Spagnn {
         Self { backbone: other.backbone.clone(), ..self }
     }
 
+    /// The LiDAR stream's stem kernel, `[width, cfg.lidar_stem_channels(), 3, 3]` ([`crate::weights`]).
+    pub fn lidar_stem_kernel(&self) -> Tensor<4> {
+        self.backbone.lidar_stem_kernel()
+    }
+
     /// This model with its backbone and header excluded from the gradient.
     pub fn freeze_backbone(self) -> Self {
         Self { backbone: self.backbone.no_grad(), ..self }

@@ -1,0 +1,47 @@
+#!/bin/bash
+# Session 42: a `cpu` backbone trained FROM SCRATCH with the free-space input channel (`train --free-space`), on
+# the fortieth session's whole mix (the eight float16 sets that 112000 finished on), so that its first layers grow
+# up with the channel (twenty-fifth session: a fine-tune left the channel's weights at a random walk's size).
+# Spans several sessions: 1000-iteration chunks, each resumed bit for bit; a killed chunk resumes from its last
+# checkpoint (every 250 iterations, and on SIGTERM).
+# Schedule, fixed before the run (batch 2; lr = base x 2):
+#   0-40000 base 2.5e-4 (the cpu preset's), 40000-60000 5e-5, 60000-80000 1.5e-5, 80000-90000 5e-6;
+#   box term x10 from the start (--loss-weights 1,10,1, as every shipped backbone since 19768);
+#   scheduled sampling at the preset's 1500, 3000; turned scenes as 112000 (45 deg, half the samples);
+#   "vote_iou": 0.7 in config.json's detect section after the first chunk (the shipped detector's; scheduled
+#   sampling then draws its detections as inference decodes them);
+#   snapshots every 5000, and every 1000 from 40000 (for validating along the way), the final model the mean of 86000 ... 90000.
+set -e
+cd /work/main
+H=${H:-data/bin42/harness}
+O=data/f16
+MIX="--data $O/sumo64_ul --extra-data $O/sumo64_rb --extra-data $O/sumo64_extra --extra-data $O/sumo64_extra2 --extra-data $O/sumo32_train --extra-data $O/sumo64_4wcf --extra-data $O/sumo64_ulrb_l25 --extra-data $O/sumo32_ulrbhm_l25"
+COMMON="--preset cpu --variant spagnn --val-every 0 --val-frames 0 --checkpoint-every 250 --turn-deg 45 --turn-fraction 0.5 --free-space"
+W=data/fs42/run; SN=data/fs42/snap
+END=${END:-90000}
+snap() { mkdir -p $2.tmp && cp $1/model.bpk $1/config.json $1/state.json $1/grid.json $2.tmp/ && rm -rf $2 && mv $2.tmp $2; }
+at() { [ -e $W/state.json ] && grep -m1 -o '"iteration": *[0-9]*' $W/state.json | grep -o '[0-9]*$' || echo 0; }
+mkdir -p data/fs42
+for it in $(seq 1000 1000 $END); do
+  [ -e $SN/$it/model.bpk ] && continue
+  if [ $(at) -lt $it ]; then
+    if [ -e $W/state.json ]; then
+      lr=2.5e-4; [ $it -gt 40000 ] && lr=5e-5; [ $it -gt 60000 ] && lr=1.5e-5; [ $it -gt 80000 ] && lr=5e-6
+      $H train $MIX $COMMON --out $W --iterations $it --resume --base-lr $lr
+    else
+      $H train $MIX $COMMON --out $W --iterations $it --loss-weights 1,10,1 --seed 0
+    fi
+  fi
+  python3 - $W/config.json <<'PY'
+import json, os, sys
+p = sys.argv[1]; c = json.load(open(p))
+if c["detect"].get("vote_iou") is None:
+    c["detect"]["vote_iou"] = 0.7
+    open(p + ".tmp", "w").write(json.dumps(c, indent=2)); os.replace(p + ".tmp", p)
+PY
+  if [ $it -ge 40000 ] || [ $((it % 5000)) -eq 0 ]; then snap $W $SN/$it; fi
+  echo "at $it $(date)"
+done
+args=""; for it in $(seq 86000 1000 90000); do args="$args --checkpoint $SN/$it"; done
+if [ $END -ge 90000 ] && [ ! -e data/fs42/avg/model.bpk ]; then $H average $args --out data/fs42/avg.tmp && mv data/fs42/avg.tmp data/fs42/avg; fi
+echo "train42 done $(date)"
