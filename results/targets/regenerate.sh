@@ -12,11 +12,16 @@ T=results/targets
 #      harness validate --checkpoint data/bb39/C --data data/sumo64_s2 --val-frames 3600 --out data/val39/s2/C
 #    98000 is its own validation (data/val36/shipped/s2/spagnn_cpu); 112000, shipped in the fortieth session, is
 #    data/ft40/avg's (data/val40.sh: harness validate --checkpoint data/ft40/avg --data data/sumo64_s2 ...).
-P=""
+P=()
 for ci in 79a4ad3:4000 3e52735:15943 ab25c78:19768 ae7b919:45549 e59a24a:65633 69bf5d8:83000; do
-  P="$P --point spagnn_cpu@${ci#*:}=data/val39/s2/${ci%:*}"
+  P+=(--point "spagnn_cpu@${ci#*:}=data/val39/s2/${ci%:*}")
 done
-$H curve $P --point spagnn_cpu@98000=data/val36/shipped/s2/spagnn_cpu --point spagnn_cpu@112000=data/val40/avg/sumo64_s2 \
+# The forty-second session's backbone trained from scratch with the free-space channel on the fortieth session's
+# whole mix (results/targets/scripts/train42.sh), its snapshots validated the same way (val42.sh): a second line.
+for it in ${FS42:-10000 20000 30000 40000 50000 60000 70000 80000 90000}; do
+  [ -e data/val42/s2/$it/frames.jsonl ] && P+=(--point "from scratch, free space@$it=data/val42/s2/$it")
+done
+$H curve "${P[@]}" --point spagnn_cpu@98000=data/val36/shipped/s2/spagnn_cpu --point spagnn_cpu@112000=data/val40/avg/sumo64_s2 \
   --x-label "backbone training iterations" --title "spagnn_cpu, seed 2, hdl64" --out $T/backbone
 
 # 2. The second stages' budget on the shipped backbone (seed 0, seed 2's frames): the shipped 12000 weights, the
