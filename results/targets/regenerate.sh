@@ -18,7 +18,7 @@ for ci in 79a4ad3:4000 3e52735:15943 ab25c78:19768 ae7b919:45549 e59a24a:65633 6
 done
 # The forty-second session's backbone trained from scratch with the free-space channel on the fortieth session's
 # whole mix (results/targets/scripts/train42.sh), its snapshots validated the same way (val42.sh): a second line.
-for it in ${FS42:-10000 20000 30000 40000 50000 60000 70000 80000 90000}; do
+for it in ${FS42:-$(seq 5000 5000 90000)}; do
   [ -e data/val42/s2/$it/frames.jsonl ] && P+=(--point "from scratch@$it=data/val42/s2/$it")
 done
 $H curve "${P[@]}" --point spagnn_cpu@98000=data/val36/shipped/s2/spagnn_cpu --point spagnn_cpu@112000=data/val40/avg/sumo64_s2 \
