@@ -196,6 +196,8 @@ fn the_model_overfits_two_recorded_frames() {
     assert!(plain_stem.iter().all(|g| mean(g) > 0.0), "{plain_stem:?}");
     assert!(free_stem[plain_stem.len()..].iter().all(|g| mean(g) == 0.0), "{free_stem:?}");
     assert_eq!((free_stem[plain_stem.len()]["name"].as_str(), free_stem[plain_stem.len() + 1]["name"].as_str()), (Some("free space"), Some("sensor rays")));
+    let sweeps: Vec<Option<u64>> = free_stem.iter().map(|g| g["sweep"].as_u64()).collect();
+    assert!(sweeps[..plain_stem.len()].iter().enumerate().all(|(t, s)| *s == Some(t as u64)) && sweeps[plain_stem.len()..].iter().all(Option::is_none), "{free_stem:?}");
     let table = String::from_utf8_lossy(&ok(harness(&["weights", "--checkpoint", free.to_str().expect("utf-8")]), "weights").stdout).to_string();
     assert!(table.contains("sweep 0 (0.0 s)") && table.contains("free space"), "{table}");
     let missing = harness(&["weights", "--checkpoint", dir.join("no_such_checkpoint").to_str().expect("utf-8")]);

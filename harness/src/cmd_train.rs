@@ -467,8 +467,9 @@ pub fn weights(a: &WeightsArgs) -> Result<()> {
     println!("LiDAR stem: {outputs} outputs x {inputs} inputs x {kh} x {kw}; mean |weight| of each input channel over its outputs and taps");
     println!("{:<18} {:>9} {:>9}  per channel", "input", "channels", "mean");
     for g in &groups {
-        let name = match g.name.strip_prefix("sweep ").and_then(|t| t.parse::<f64>().ok()) {
-            Some(t) => format!("{} ({:.1} s)", g.name, if t == 0.0 { 0.0 } else { -t * scene::FRAME_DT_S }),
+        let name = match g.sweep {
+            // The newest sweep is "0.0 s", not "-0.0 s".
+            Some(t) => format!("{} ({:.1} s)", g.name, if t == 0 { 0.0 } else { -(t as f64) * scene::FRAME_DT_S }),
             None => g.name.clone(),
         };
         let span = if g.mean_abs.len() == 1 { g.first.to_string() } else { format!("{}-{}", g.first, g.first + g.mean_abs.len() - 1) };

@@ -18,6 +18,9 @@ use crate::model::Spagnn;
 pub struct InputGroup {
     /// What the channels hold: `sweep 0` (the newest) ... `sweep T-1`, `free space`, `sensor rays`.
     pub name: String,
+    /// Which sweep of the history an occupancy group is (0 the newest); `None` for free space and the rays.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<usize>,
     /// The first stem input channel.
     pub first: usize,
     /// The mean absolute weight of each channel of the group, in channel order.
@@ -52,10 +55,10 @@ pub fn lidar_stem_inputs(cfg: &SpagnnConfig, model: &Spagnn, slices: usize) -> R
         })
         .collect();
     let mut groups: Vec<InputGroup> =
-        (0..occupancy / slices).map(|t| InputGroup { name: format!("sweep {t}"), first: t * slices, mean_abs: per_channel[t * slices..(t + 1) * slices].to_vec() }).collect();
+        (0..occupancy / slices).map(|t| InputGroup { name: format!("sweep {t}"), sweep: Some(t), first: t * slices, mean_abs: per_channel[t * slices..(t + 1) * slices].to_vec() }).collect();
     let mut next = occupancy;
     let mut push = |name: &str, n: usize| {
-        groups.push(InputGroup { name: name.into(), first: next, mean_abs: per_channel[next..next + n].to_vec() });
+        groups.push(InputGroup { name: name.into(), sweep: None, first: next, mean_abs: per_channel[next..next + n].to_vec() });
         next += n;
     };
     if cfg.free_space.is_some() {
@@ -86,7 +89,7 @@ mod tests {
         let plain = lidar_stem_inputs(&cfg, &model, slices).unwrap();
         assert_eq!(plain.len(), 3);
         assert!(plain.iter().all(|g| g.mean_abs.len() == slices && g.mean() > 0.0), "{plain:?}");
-        assert_eq!(plain[1].name, "sweep 1");
+        assert_eq!((plain[1].name.as_str(), plain[1].sweep), ("sweep 1", Some(1)));
         assert_eq!(plain[1].first, slices);
 
         let (fs_cfg, fs_model) = with_free_space(&cfg, &model, FreeSpaceConfig::for_slices(slices), &device).unwrap();
@@ -97,6 +100,7 @@ mod tests {
         let (free, rays) = (&wide[plain.len()], &wide[plain.len() + 1]);
         assert_eq!((free.name.as_str(), free.first, free.mean_abs.len()), ("free space", cfg.input.lidar_channels, 1));
         assert_eq!((rays.name.as_str(), rays.first, rays.mean_abs.len()), ("sensor rays", cfg.input.lidar_channels + 1, 3));
+        assert!(free.sweep.is_none() && rays.sweep.is_none());
         assert!(free.mean() == 0.0 && rays.mean() == 0.0, "{free:?} {rays:?}");
 
         // A trained-from-scratch model of the wide config reads every channel.
