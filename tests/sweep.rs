@@ -34,10 +34,23 @@ fn a_broken_run_is_reported_and_the_rest_finish() {
     for f in ["summary.csv", "summary.md"] {
         assert!(results.join("tmp").join(f).is_file(), "{f}");
     }
+    // The same sweep again without --resume is refused before it starts, and the summary stays.
+    let before = fs::read(results.join("tmp/summary.json")).expect("summary.json");
+    let again = harness(&["sweep", "--suite", suite.to_str().expect("utf-8"), "--results", r]);
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success() && err.contains("--resume") && err.contains("2 of this sweep's 4 runs"), "{err}");
+    assert_eq!(fs::read(results.join("tmp/summary.json")).expect("summary.json"), before, "a refused sweep rewrote the summary");
     // Shards 0/2 and 1/2 of the same suite, merged, give the same rows.
     for k in ["0/2", "1/2"] {
         let _ = harness(&["sweep", "--suite", suite.to_str().expect("utf-8"), "--results", r, "--shard", k, "--resume"]);
     }
+    // One shard alone is refused by name, and taken with --partial.
+    let shard0 = results.join("tmp/summary.shard-0-of-2.json");
+    let lone = harness(&["merge", shard0.to_str().expect("utf-8"), "--out", dir.join("lone").to_str().expect("utf-8")]);
+    let err = String::from_utf8_lossy(&lone.stderr);
+    assert!(!lone.status.success() && err.contains("1/2") && err.contains("--partial"), "{err}");
+    assert!(!dir.join("lone").exists(), "a refused merge wrote its folder");
+    ok(harness(&["merge", shard0.to_str().expect("utf-8"), "--out", dir.join("lone").to_str().expect("utf-8"), "--partial"]), "merge --partial");
     let merged = dir.join("merged");
     ok(
         harness(&["merge", results.join("tmp/summary.shard-0-of-2.json").to_str().expect("utf-8"), results.join("tmp/summary.shard-1-of-2.json").to_str().expect("utf-8"), "--out", merged.to_str().expect("utf-8")]),
@@ -65,6 +78,12 @@ fn a_broken_run_is_reported_and_the_rest_finish() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
     assert!(stdout.contains(&format!("regression: car_following seed 1 oracle hdl64: detection.num_det 12345 -> {num_det}")), "{stdout}");
+    // A baseline that holds none of the sweep's runs guards nothing: an error, not "no regression".
+    let empty = dir.join("empty_base.json");
+    fs::write(&empty, r#"{"suite": "tmp", "runs": []}"#).expect("write");
+    let out = harness(&["sweep", "--suite", only_ok.to_str().expect("utf-8"), "--results", r, "--resume", "--baseline", empty.to_str().expect("utf-8")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("holds none of this sweep's 2 runs"), "{err}");
 }
 
 /// The `ci` suite against its committed baseline (regenerate with

@@ -43,6 +43,9 @@ fn the_model_overfits_two_recorded_frames() {
     let again = run("150", &[]);
     assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--resume"), "{}", String::from_utf8_lossy(&again.stderr));
     ok(run("150", &["--resume", "--base-lr", "2e-5"]), "train --resume to 150 at a lower rate");
+    // A total below the checkpoint's iteration is refused, not trained "backwards" and saved again.
+    let back = run("120", &["--resume"]);
+    assert!(!back.status.success() && String::from_utf8_lossy(&back.stderr).contains("at iteration 150 already"), "{}", String::from_utf8_lossy(&back.stderr));
     let config: serde_json::Value = serde_json::from_slice(&fs::read(model.join("config.json")).expect("config.json")).expect("config JSON");
     assert_eq!(config["train"]["base_lr"].as_f64(), Some(2e-5), "the new rate is kept in the checkpoint: {config}");
     let state: serde_json::Value = serde_json::from_slice(&fs::read(model.join("state.json")).expect("state.json")).expect("state JSON");

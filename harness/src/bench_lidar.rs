@@ -15,6 +15,10 @@ const THREADS: usize = 2;
 
 /// `harness bench lidar`.
 pub fn bench_lidar(profiles: &[String], repeat: u32, seed: u64) -> Result<()> {
+    // Every profile named is checked before the peer's packages are installed.
+    for name in profiles {
+        LidarProfile::resolve(name)?;
+    }
     let env = traffic::pyenv::ensure_bench_packages()?;
     let script = traffic::pyenv::project_root().join("python/bench_lidar_open3d.py");
     let (cur, statics) = bench_scene(seed);

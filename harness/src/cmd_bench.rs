@@ -73,6 +73,15 @@ enum BenchWhat {
 
 /// `harness bench`.
 pub fn bench(a: &BenchArgs) -> Result<()> {
+    // A count of 0 would time nothing (or feed the model an empty scene) and still print a figure.
+    let zero = match &a.what {
+        BenchWhat::Traffic { steps, repeat, .. } => [("--steps", *steps as usize), ("--repeat", *repeat as usize)].into_iter().find(|(_, v)| *v == 0),
+        BenchWhat::Lidar { repeat, .. } => (*repeat == 0).then_some(("--repeat", 0)),
+        BenchWhat::Model { actors, iters, .. } => [("--actors", *actors), ("--iters", *iters)].into_iter().find(|(_, v)| *v == 0),
+    };
+    if let Some((flag, _)) = zero {
+        bail!("{flag} 0: expected at least 1");
+    }
     match &a.what {
         BenchWhat::Traffic { scenario, seed, steps, repeat } => bench_traffic(scenario, *seed, *steps, *repeat),
         BenchWhat::Lidar { profile, repeat, seed } => crate::bench_lidar::bench_lidar(profile, *repeat, *seed),

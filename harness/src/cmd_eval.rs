@@ -43,7 +43,14 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     if !(a.cv_lag.is_finite() && a.cv_lag > 0.0) {
         bail!("--cv-lag {}: expected a positive number of seconds", a.cv_lag);
     }
+    let steps = a.cv_lag / scene::FRAME_DT_S;
+    if (steps - steps.round()).abs() > 1e-6 {
+        bail!("--cv-lag {}: expected a multiple of the frame interval, {} s", a.cv_lag, scene::FRAME_DT_S);
+    }
     let out = a.out.clone().unwrap_or_else(|| folder_of(&a.frames).join("metrics.json"));
+    if crate::cmd_record::same_file(&out, &a.frames) {
+        bail!("--out {} is the frames file read: writing it would destroy it; give another file name", out.display());
+    }
     let (frames, report) = eval_to(&a.frames, a.recall, &out, !a.no_plots)?;
     if !a.no_plots {
         println!("{}", write_by_speed(&frames, &report, folder_of(&out), a.cv_lag)?);

@@ -78,6 +78,9 @@ pub struct SequenceArgs {
     lead_s: f64,
 }
 
+/// The most seeds one `--seeds` may name (each is a whole sequence of simulation).
+const MAX_SEEDS: usize = 100_000;
+
 /// Parses `1-20`, `1,2,5`, `1-3,7`.
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
     let mut out = Vec::new();
@@ -88,6 +91,9 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
                 let (a, b) = (num(a)?, num(b)?);
                 if a > b {
                     bail!("--seeds {s}: range {a}-{b} is empty");
+                }
+                if b - a >= MAX_SEEDS as u64 || out.len() + (b - a) as usize >= MAX_SEEDS {
+                    bail!("--seeds {s}: more than {MAX_SEEDS} seeds in one command (shard a larger set over several)");
                 }
                 out.extend(a..=b);
             }
@@ -124,9 +130,16 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
         bail!("--frames 0: nothing to generate");
     }
     let specs: Vec<ScenarioSpec> = a.scenario.iter().map(|s| ScenarioSpec::resolve(s)).collect::<Result<_, _>>()?;
+    // The frames each scenario records: --frames, or fewer where the scenario ends first (said, not silent).
+    let mut records: Vec<u64> = Vec::new();
     for s in &specs {
         // Refused here, before any folder is made, rather than in every child.
-        crate::scenario_arg::apply_lead(&mut s.clone(), a.lead_s)?;
+        let mut led = s.clone();
+        crate::scenario_arg::apply_lead(&mut led, a.lead_s)?;
+        if a.frames > led.num_frames() {
+            eprintln!("generate: scenario {} holds {} frames to record; --frames {} records those", s.name, led.num_frames(), a.frames);
+        }
+        records.push(a.frames.min(led.num_frames()));
     }
     let dir = DatasetDir::create(&a.out).with_context(|| format!("--out {}", a.out.display()))?;
     // A set holds one profile and one grid: a sequence finished earlier with other settings is refused, not mixed.
@@ -141,6 +154,13 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
                     done.points.name(),
                     done.lead_s
                 );
+            }
+        }
+    }
+    for (s, &asked) in specs.iter().zip(&records) {
+        for &seed in &seeds {
+            if let Some(done) = dir.done_info(&sequence_name(&s.name, seed))?.filter(|d| d.frames < asked) {
+                eprintln!("generate: sequence {} is kept as it was made, with {} frames (--frames asks {}): remove it to make it again", done.name, done.frames, a.frames);
             }
         }
     }

@@ -38,10 +38,14 @@ pub struct InspectArgs {
     trace: PathBuf,
 }
 
-/// Refuses an output path whose folder does not exist, or that is a folder.
-pub fn check_output(out: &Path) -> Result<()> {
+/// Refuses an output path whose folder does not exist, that is a folder, or that is one of the command's
+/// `inputs` (writing it would destroy what is read).
+pub fn check_output(out: &Path, inputs: &[&Path]) -> Result<()> {
     if out.is_dir() {
         bail!("--out {}: is a folder; give a file name", out.display());
+    }
+    if let Some(input) = inputs.iter().find(|i| same_file(out, i)) {
+        bail!("--out {} is the input {}: writing it would destroy it; give another file name", out.display(), input.display());
     }
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !parent.is_dir() {
@@ -50,10 +54,24 @@ pub fn check_output(out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Whether two paths name one existing file (through links and `..`).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
 /// `harness record`.
 pub fn record(a: &RecordArgs) -> Result<()> {
     let spec = a.scenario.load()?;
-    check_output(&a.out)?;
+    check_output(&a.out, &[])?;
+    // As `scenario` never overwrites a run, `record` never overwrites a trace.
+    for f in [a.out.clone(), traffic::trace::map_path(&a.out)] {
+        if f.exists() {
+            bail!("--out {}: {} exists already; remove it or give another name", a.out.display(), f.display());
+        }
+    }
     let seed = a.seed.unwrap_or(spec.seeds[0]);
     if let Some(v) = a.ego_speed.filter(|v| !(v.is_finite() && *v >= 0.0)) {
         bail!("--ego-speed {v}: expected a speed of 0 m/s or more");

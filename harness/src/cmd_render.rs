@@ -55,7 +55,11 @@ pub struct RenderArgs {
 
 /// `harness render`.
 pub fn render(a: &RenderArgs) -> Result<()> {
-    check_output(&a.out)?;
+    let inputs: Vec<PathBuf> = a.trace.iter().flat_map(|t| [t.clone(), traffic::trace::map_path(t)]).collect();
+    check_output(&a.out, &inputs.iter().map(PathBuf::as_path).collect::<Vec<_>>())?;
+    if let Some(t) = a.trace.as_ref().filter(|t| !t.is_file()) {
+        bail!("--trace {}: no such trace file (write one with `harness record`)", t.display());
+    }
     if a.size < 64 || a.size > 8192 {
         bail!("--size {}: expected 64 to 8192 pixels", a.size);
     }

@@ -69,8 +69,8 @@ pub struct ScenarioArgs {
     #[arg(long, default_value = "results")]
     results: PathBuf,
     /// Run id (default: `<predictor>_<lidar>[_yield]_s<seed>`, then `_2`, `_3`, ... if taken; an explicit id is
-    /// never overwritten).
-    #[arg(long)]
+    /// never overwritten). One folder name: no `/`, no `..`.
+    #[arg(long, value_parser = crate::results::parse_run_id)]
     run_id: Option<String>,
     /// Draw every Nth frame into bev/NNNNNN.png and scenario.gif (0: no pictures).
     #[arg(long, default_value_t = 10)]
@@ -101,6 +101,10 @@ pub fn scenario(a: &ScenarioArgs) -> Result<()> {
     let seed = a.seed.unwrap_or(spec.seeds[0]);
     let profile = LidarProfile::resolve(a.lidar.as_deref().unwrap_or(&spec.lidar))?;
     let wanted = a.frames.unwrap_or_else(|| spec.num_frames());
+    if wanted > spec.num_frames() {
+        // Said, not silently cut: the run ends where the scenario does.
+        eprintln!("scenario {}: {} frames ({} s) to record{}; --frames {wanted} runs those", spec.name, spec.num_frames(), spec.duration_s, if a.lead_s > 0.0 { " after the lead" } else { "" });
+    }
     // An explicit --run-id is never overwritten; the default one gets _2, _3, ... when it exists already.
     let run_id = a.run_id.clone().unwrap_or_else(|| {
         let ego = if a.ego == EgoPolicy::Yield { "_yield" } else { "" };

@@ -304,6 +304,9 @@ pub struct MergeArgs {
     /// Folder of the merged summary.{json,csv,md}.
     #[arg(long)]
     out: PathBuf,
+    /// Merge shard summaries although some shards of the suite are not given.
+    #[arg(long)]
+    partial: bool,
 }
 
 fn load_suite(name: &str) -> Result<Suite> {
@@ -523,9 +526,22 @@ const TABLE: [(&str, &str); 14] = [
     ("forecast.num_matched", "matched"),
 ];
 
-fn write_summary(dir: &Path, stem: &str, suite: &str, rows: &[RunRow]) -> Result<()> {
+/// A shard's place in its suite, as a shard summary records it (so that `merge` can tell a shard is missing).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+struct ShardOf {
+    index: usize,
+    count: usize,
+    /// The runs of the whole suite.
+    suite_runs: usize,
+}
+
+fn write_summary(dir: &Path, stem: &str, suite: &str, rows: &[RunRow], shard: Option<ShardOf>) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let json = serde_json::to_vec_pretty(&serde_json::json!({"suite": suite, "runs": rows}))?;
+    let mut v = serde_json::json!({"suite": suite, "runs": rows});
+    if let Some(sh) = shard {
+        v["shard"] = serde_json::to_value(sh)?;
+    }
+    let json = serde_json::to_vec_pretty(&v)?;
     spagnn::checkpoint::write_atomic(&dir.join(format!("{stem}.json")), &json)?;
     let mut csv = String::from("scenario,seed,predictor,lidar,ego,status");
     for (k, _) in TABLE {
@@ -617,6 +633,19 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let runs_root = out_dir.join("runs");
     std::fs::create_dir_all(&runs_root).with_context(|| format!("creating {}", runs_root.display()))?;
     let done = |k: &RunKey| runs_root.join(scenario_name(&k.scenario)).join(k.run_id()).join("metrics.json").is_file();
+    if !a.resume {
+        // A run is never overwritten: without --resume, runs there already would each fail.
+        let there: Vec<&RunKey> = mine.iter().filter(|k| runs_root.join(scenario_name(&k.scenario)).join(k.run_id()).exists()).collect();
+        if let Some(k) = there.first() {
+            bail!(
+                "{} of this sweep's {} runs are in {} already (e.g. {}): add --resume to keep them and run the rest, or give another --results",
+                there.len(),
+                mine.len(),
+                runs_root.display(),
+                k.label()
+            );
+        }
+    }
     let todo: Vec<RunKey> = mine.iter().filter(|k| !(a.resume && done(k))).cloned().collect();
     eprintln!(
         "sweep {}: {} runs{}, {} to do ({} complete already), {} at a time",
@@ -660,7 +689,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     rows.extend(results.into_inner().unwrap_or_default());
     rows.sort_by(|x, y| x.key.cmp(&y.key));
     let stem = shard.map(|(k, n)| format!("summary.shard-{k}-of-{n}")).unwrap_or_else(|| "summary".into());
-    write_summary(&out_dir, &stem, &suite.name, &rows)?;
+    write_summary(&out_dir, &stem, &suite.name, &rows, shard.map(|(index, count)| ShardOf { index, count, suite_runs: all.len() }))?;
     write_resources(&out_dir, &rows)?;
     if shard.is_none() {
         write_tables(&out_dir, &suite.name, &format!("harness sweep --suite {}", a.suite), Some(run_window(&suite)), &rows)?;
@@ -668,6 +697,13 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let failed = rows.iter().filter(|r| r.status != "ok").count();
     println!("sweep {}: {} runs, {} ok, {failed} failed; summary in {}", suite.name, rows.len(), rows.len() - failed, out_dir.join(format!("{stem}.md")).display());
     if let Some(b) = baseline {
+        let unguarded: Vec<&RunRow> = rows.iter().filter(|r| !b.iter().any(|x| x.key == r.key)).collect();
+        if !rows.is_empty() && unguarded.len() == rows.len() {
+            bail!("the baseline {} holds none of this sweep's {} runs: nothing to compare", a.baseline.as_ref().map(|p| p.display().to_string()).unwrap_or_default(), rows.len());
+        }
+        if !unguarded.is_empty() {
+            eprintln!("sweep: {} run(s) not in the baseline, not compared: {}", unguarded.len(), unguarded.iter().map(|r| r.key.label()).collect::<Vec<_>>().join(", "));
+        }
         let regs = regressions(&rows, &b, &a.tolerance)?;
         if !regs.is_empty() {
             for r in &regs {
@@ -738,8 +774,11 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     let mut by_key: BTreeMap<RunKey, RunRow> = BTreeMap::new();
     let mut replaced = 0usize;
     let mut suite = String::new();
+    let mut shard_of: Vec<(&PathBuf, Option<ShardOf>)> = Vec::new();
     for p in &a.inputs {
         let v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).with_context(|| format!("reading {}", p.display()))?).with_context(|| format!("{}: not JSON", p.display()))?;
+        let sh = v.get("shard").map(|s| serde_json::from_value::<ShardOf>(s.clone())).transpose().with_context(|| format!("{}: a 'shard' that is not index, count, suite_runs", p.display()))?;
+        shard_of.push((p, sh));
         let name = v.get("suite").and_then(serde_json::Value::as_str).unwrap_or_default().to_string();
         if !suite.is_empty() && name != suite {
             bail!("{}: suite '{name}', the others are '{suite}'", p.display());
@@ -753,7 +792,21 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         eprintln!("merge: {replaced} run(s) given again by a later input replace the earlier one's");
     }
     let rows: Vec<RunRow> = by_key.into_values().collect();
-    write_summary(&a.out, "summary", &suite, &rows)?;
+    // Shard summaries must all be there, unless --partial says a part is wanted.
+    let shards: Vec<(&PathBuf, ShardOf)> = shard_of.iter().filter_map(|(p, s)| s.map(|s| (*p, s))).collect();
+    if let Some(&(first, sh)) = shards.first() {
+        if let Some((p, other)) = shards.iter().find(|(_, o)| (o.count, o.suite_runs) != (sh.count, sh.suite_runs)) {
+            bail!("{}: shard {}/{} of {} runs, but {} is shard {}/{} of {} runs: not one sharding of one suite", p.display(), other.index, other.count, other.suite_runs, first.display(), sh.index, sh.count, sh.suite_runs);
+        }
+        let missing: Vec<String> = (0..sh.count).filter(|k| !shards.iter().any(|(_, o)| o.index == *k)).map(|k| format!("{k}/{}", sh.count)).collect();
+        if !missing.is_empty() && !a.partial {
+            bail!("shard(s) {} of suite {suite} not given (summary.shard-K-of-{}.json); give every shard, or --partial to merge only these", missing.join(", "), sh.count);
+        }
+        if rows.len() < sh.suite_runs {
+            eprintln!("merge: {} of the suite's {} runs", rows.len(), sh.suite_runs);
+        }
+    }
+    write_summary(&a.out, "summary", &suite, &rows, None)?;
     let (regenerate, window) = match builtin(&suite) {
         Some(b) => (format!("harness sweep --suite {suite}"), Some(run_window(&b))),
         None => (format!("harness sweep --suite SUITE.toml` (the TOML of suite `{suite}`), then `harness merge"), None),

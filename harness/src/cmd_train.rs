@@ -287,9 +287,18 @@ pub struct AverageArgs {
 /// continues from it with a fresh Adam state).
 pub fn average(a: &AverageArgs) -> Result<()> {
     let command = command_line();
+    for d in &a.checkpoints {
+        if !d.join(spagnn::checkpoint::STATE_FILE).is_file() {
+            bail!("--checkpoint {}: not a checkpoint folder (no {})", d.display(), spagnn::checkpoint::STATE_FILE);
+        }
+    }
     let grids: Vec<Option<Vec<u8>>> = a.checkpoints.iter().map(|d| std::fs::read(d.join("grid.json")).ok()).collect();
-    if grids.iter().any(|g| g != &grids[0]) {
-        bail!("the checkpoints' grid.json files differ: they were not trained on one grid");
+    if let Some(k) = grids.iter().position(|g| g != &grids[0]) {
+        bail!(
+            "{}/grid.json and {}/grid.json differ (or one is missing): the checkpoints were not trained on one grid",
+            a.checkpoints[0].display(),
+            a.checkpoints[k].display()
+        );
     }
     let device = spagnn::Device::flex();
     let state = spagnn::checkpoint::average(&a.checkpoints, &a.out, &device, &command).context("averaging the checkpoints")?;
@@ -410,6 +419,9 @@ pub fn add_free_space(a: &AddFreeSpaceArgs) -> Result<()> {
 
 /// The height slices of one sweep: `slices` when given, else the checkpoint's `grid.json`.
 fn checkpoint_slices(checkpoint: &Path, slices: Option<usize>) -> Result<usize> {
+    if !checkpoint.is_dir() {
+        bail!("{}: no such checkpoint folder", checkpoint.display());
+    }
     if let Some(s) = slices {
         return Ok(s);
     }
@@ -788,6 +800,12 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     if !(0.0..=1.0).contains(&a.turn_fraction) {
         bail!("--turn-fraction {}: must be between 0 and 1", a.turn_fraction);
     }
+    if !(0.0..=1.0).contains(&a.empty_fraction) {
+        bail!("--empty-fraction {}: must be between 0 and 1", a.empty_fraction);
+    }
+    if a.out.exists() && !a.out.is_dir() {
+        bail!("--out {}: is a file; give a checkpoint folder", a.out.display());
+    }
     let loss_weights = a.loss_weights.as_deref().map(parse_loss_weights).transpose()?;
     let set = TrainSet::open(&a.data)?;
     // Every set that gives training samples: --data first, then each --extra-data; a sample is (set, id).
@@ -834,6 +852,9 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         Some(f) => read_ids(f)?,
         None => validation_ids(&set.ids("val").unwrap_or_default(), a.val_frames, |id| has_labels(&a.data, id)),
     };
+    for id in &val_ids {
+        set.check_id(id).with_context(|| format!("--val-ids: {} does not hold every sample named", a.data.display()))?;
+    }
     let manifest_sha = file_sha256(&a.data.join("manifest.json"))?;
     let (compute, device) = crate::model_io::compute(a.backend.as_deref())?;
     eprintln!("training on the {compute} backend");
@@ -851,6 +872,9 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         eprintln!("train: resuming {} at iteration {}{}", a.out.display(), t.iteration, if t.fresh_optimizer { " with a fresh Adam state (the checkpoint holds weights only)" } else { "" });
         if (a.free_space && t.config.free_space.is_none()) || (a.sensor_rays && !t.config.sensor_rays) {
             bail!("--resume: {} was trained without {}: widen it first with `harness {}`", a.out.display(), if a.free_space { "free space" } else { "sensor rays" }, if a.free_space { "add-free-space" } else { "add-rays" });
+        }
+        if a.iterations < t.iteration {
+            bail!("--iterations {}: {} is at iteration {} already (--iterations is the total to reach)", a.iterations, a.out.display(), t.iteration);
         }
         let mut t = t;
         // Provenance: every manifest this checkpoint has trained on is in state.json. A resume on another
@@ -899,6 +923,9 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         if let Some(s) = &a.schedule {
             let v: Vec<u64> = s.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>().with_context(|| format!("--schedule {s}: expected A,B"))?;
             let [x, y] = v[..] else { bail!("--schedule {s}: expected two iterations A,B") };
+            if y < x {
+                bail!("--schedule {s}: the second step (B = {y}) comes before the first (A = {x})");
+            }
             cfg.train.schedule_iters = [x, y];
         }
         cfg.train.freeze_backbone = a.freeze_backbone;

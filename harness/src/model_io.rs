@@ -153,6 +153,16 @@ impl TrainSet {
         Ok(self.dataset.ids(split)?)
     }
 
+    /// Refuses a sample id whose sequence or frame the set does not have (before any work is done on it).
+    pub fn check_id(&self, id: &str) -> Result<()> {
+        let (seq, frame) = split_id(id)?;
+        let poses = self.poses.get(seq).with_context(|| format!("sample {id}: sequence {seq} is not in the manifest"))?;
+        if frame as usize >= poses.len() {
+            bail!("sample {id}: no pose for frame {frame} in poses/{seq}.txt ({} frames)", poses.len());
+        }
+        Ok(())
+    }
+
     /// Loads sample `id`: voxelizes its sweep with the `sweeps - 1` before it (each read from its own points
     /// file, moved by the poses), reads its map raster and its tracks.
     pub fn load(&self, id: &str) -> Result<LoadedSample> {

@@ -10,6 +10,18 @@ use anyhow::{Context, Result, bail};
 use metrics::FrameRecord;
 use serde::Serialize;
 
+/// A run id as `--run-id` takes it: one folder name inside `<results>/<scenario>/`, so that a run never lands
+/// outside its results folder (`../x`, `/abs`) or on a staging folder's name (`.x`).
+pub fn parse_run_id(id: &str) -> std::result::Result<String, String> {
+    if id.is_empty() {
+        return Err("a run id cannot be empty".into());
+    }
+    if id.contains(['/', '\\']) || id.starts_with('.') || id.chars().any(char::is_control) {
+        return Err(format!("{id:?} is not one folder name (no '/', '\\', control characters or leading '.')"));
+    }
+    Ok(id.to_string())
+}
+
 /// A run folder being written.
 pub struct RunWriter {
     dir: PathBuf,
@@ -20,6 +32,7 @@ pub struct RunWriter {
 impl RunWriter {
     /// Starts `root/<scenario>/<run_id>/` (refusing to overwrite a finished run).
     pub fn create(root: &Path, scenario: &str, run_id: &str) -> Result<Self> {
+        parse_run_id(run_id).map_err(|e| anyhow::anyhow!("run id: {e}"))?;
         let parent = root.join(scenario);
         let dir = parent.join(run_id);
         if dir.exists() {
@@ -121,6 +134,10 @@ mod tests {
         }
         let dir = w.finish(&serde_json::json!({"scenario": "hand_built"}), &report).expect("finish");
         assert!(RunWriter::create(&root, "hand_built", "run1").is_err(), "a finished run is never overwritten");
+        for bad in ["", "../escape", "a/b", "/abs", ".hidden", ".."] {
+            assert!(parse_run_id(bad).is_err() && RunWriter::create(&root, "hand_built", bad).is_err(), "{bad:?} was taken as a run id");
+        }
+        assert_eq!(parse_run_id("spagnn_hdl64_s1_2").as_deref(), Ok("spagnn_hdl64_s1_2"));
         let out = dir.join("recomputed.json");
         crate::cmd_eval::eval_to(&dir.join("frames.jsonl"), 0.8, &out, false).expect("eval");
         assert_eq!(fs::read(dir.join("metrics.json")).expect("metrics"), fs::read(&out).expect("recomputed"));

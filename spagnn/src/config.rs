@@ -192,6 +192,11 @@ pub struct RroiRegion {
     pub pixel_m: f32,
 }
 
+/// The largest half length or half width of the refiner's window, metres: past a long bus's half length and
+/// then some, and well inside the BEV grid (a bound, so that a mistyped window cannot ask for a crop of
+/// terabytes).
+pub const REFINE_MAX_HALF_M: f32 = 50.0;
+
 /// Box refinement ([`crate::refine`]; not in the paper).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RefineConfig {
@@ -444,11 +449,21 @@ impl SpagnnConfig {
         }
         if let Some(r) = &self.refine {
             let positive = |v: f32| v.is_finite() && v > 0.0;
-            if !(positive(r.half_length_m) && positive(r.half_width_m) && r.half_length_m >= i.voxel_m && r.half_width_m >= i.voxel_m) {
-                return bad(format!("refine: window {} x {} m must be at least a voxel ({} m) each way", r.half_length_m, r.half_width_m, i.voxel_m));
+            let window = |v: f32| positive(v) && v >= i.voxel_m && v <= REFINE_MAX_HALF_M;
+            if !(window(r.half_length_m) && window(r.half_width_m)) {
+                return bad(format!(
+                    "refine: window half length {} x half width {} m must each be at least a voxel ({} m) and at most {REFINE_MAX_HALF_M} m",
+                    r.half_length_m, r.half_width_m, i.voxel_m
+                ));
             }
-            if r.width == 0 || r.hidden == 0 || !(r.match_iou > 0.0 && r.match_iou <= 1.0) || !(r.min_score >= 0.0 && r.min_score < 1.0) {
-                return bad(format!("refine: width {} and hidden {} must be >= 1, match_iou {} in (0, 1], min_score {} in [0, 1)", r.width, r.hidden, r.match_iou, r.min_score));
+            if r.width == 0 || r.hidden == 0 {
+                return bad(format!("refine: width {} and hidden {} must be >= 1", r.width, r.hidden));
+            }
+            if !(r.match_iou > 0.0 && r.match_iou <= 1.0) {
+                return bad(format!("refine: match_iou {} must lie in (0, 1]", r.match_iou));
+            }
+            if !(r.min_score >= 0.0 && r.min_score < 1.0) {
+                return bad(format!("refine: min_score {} must lie in [0, 1)", r.min_score));
             }
         }
         if self.train.refine_only && self.refine.is_none() {
