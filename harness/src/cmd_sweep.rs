@@ -333,6 +333,27 @@ fn load_suite(name: &str) -> Result<Suite> {
             bail!("--suite {name}: lead_s names scenario '{other}', which the suite does not list");
         }
     }
+    // Names checked here, once, rather than by every run failing alike. A scenario folder is only looked for:
+    // what is in it is the run's to read (a broken one fails its runs and the rest finish).
+    let library = traffic::scenario::library_names();
+    if let Some(sc) = suite.scenarios.iter().find(|sc| !library.contains(sc) && !Path::new(sc.as_str()).exists()) {
+        bail!("--suite {name}: scenario '{sc}' is neither in the library ({}) nor a folder or file", library.join(", "));
+    }
+    for p in &suite.predictors {
+        <crate::predictors::Predictor as clap::ValueEnum>::from_str(p, false).map_err(|_| {
+            let names: Vec<String> = <crate::predictors::Predictor as clap::ValueEnum>::value_variants().iter().filter_map(clap::ValueEnum::to_possible_value).map(|v| v.get_name().to_string()).collect();
+            anyhow::anyhow!("--suite {name}: predictor '{p}' is not one of {}", names.join(", "))
+        })?;
+    }
+    for e in &suite.ego {
+        <crate::cmd_scenario::EgoPolicy as clap::ValueEnum>::from_str(e, false).map_err(|_| anyhow::anyhow!("--suite {name}: ego '{e}' is not sumo or yield"))?;
+    }
+    for l in &suite.lidar {
+        sensor_sim::LidarProfile::resolve(l).map_err(|e| anyhow::anyhow!("--suite {name}: lidar '{l}': {e}"))?;
+    }
+    if suite.frames == Some(0) {
+        bail!("--suite {name}: frames = 0: a run needs at least one frame");
+    }
     Ok(suite)
 }
 
