@@ -109,7 +109,7 @@ fn the_model_overfits_two_recorded_frames() {
     let window = dir.join("window.txt");
     fs::write(&window, (100..116).map(|f| format!("dense_grid_s0011_{f:06}")).collect::<Vec<_>>().join("\n")).expect("write ids");
     let baseline = |name: &str| {
-        let out = dir.join(format!("val_{name}"));
+        let out = dir.join(format!("baseline_{name}"));
         ok(harness(&["validate", "--baseline", name, "--data", set.to_str().expect("utf-8"), "--val-ids", window.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]), name);
         out
     };

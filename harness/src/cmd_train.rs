@@ -193,6 +193,13 @@ pub fn validate_checkpoint(a: &ValidateArgs) -> Result<()> {
     if a.val_frames == 0 {
         bail!("--val-frames 0: nothing to score");
     }
+    // A finished validation (its provenance is written last) is never overwritten, as a run is not.
+    if a.out.join("validation.json").exists() || a.out.join("frames.jsonl").exists() {
+        bail!("--out {}: holds a validation already; remove it or give another folder", a.out.display());
+    }
+    if a.out.exists() && !a.out.is_dir() {
+        bail!("--out {}: is a file; give a folder", a.out.display());
+    }
     let set = TrainSet::open(&a.data)?;
     let ids = match &a.val_ids {
         Some(f) => read_ids(f)?,
@@ -812,9 +819,15 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     let mut dirs: Vec<&Path> = vec![a.data.as_path()];
     let mut sets: Vec<TrainSet> = Vec::new();
     for dir in &a.extra_data {
+        if let Some(seen) = dirs.iter().find(|d| crate::cmd_record::same_file(d, dir)) {
+            bail!("--extra-data {}: the same set as {} given already: its samples would count twice", dir.display(), seen.display());
+        }
         let extra = TrainSet::open(dir)?;
         if extra.input != set.input {
-            bail!("--extra-data {}: its grid or map channels ({:?}) differ from --data {}'s ({:?})", dir.display(), extra.input, a.data.display(), set.input);
+            let says = |i: &spagnn::config::InputConfig| {
+                format!("{} LiDAR and {} map channels, {} x {} cells of {} m from ({}, {}) m", i.lidar_channels, i.map_channels, i.nx, i.ny, i.voxel_m, i.x_min_m, i.y_min_m)
+            };
+            bail!("--extra-data {}: its grid or map channels ({}) differ from --data {}'s ({})", dir.display(), says(&extra.input), a.data.display(), says(&set.input));
         }
         dirs.push(dir);
         sets.push(extra);
