@@ -923,6 +923,9 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         if has_checkpoint {
             bail!("{} already holds a checkpoint: pass --resume to continue it, or choose another --out", a.out.display());
         }
+        if a.resume {
+            eprintln!("train: --resume: no checkpoint in {} yet; starting a fresh run", a.out.display());
+        }
         let variant = Variant::parse(&a.variant).with_context(|| format!("--variant {}: unknown (mlp, mlp_rroi, gnn, gnn_global_boxes, gnn_relative_boxes, spagnn, e2e_slstm, e2e_csp, e2e_carnet)", a.variant))?;
         let mut cfg = SpagnnConfig::preset(&a.preset, set.input.clone())?;
         cfg.variant = variant;

@@ -18,20 +18,26 @@ pub struct ScenarioArg {
     /// With --sumocfg: the vehicle to mount the sensor on (default: the first vehicle that appears).
     #[arg(id = "ego_id", long = "ego-id", value_name = "ID", requires = "sumocfg")]
     pub ego: Option<String>,
-    /// With --sumocfg: seconds to record.
-    #[arg(long, default_value_t = 60.0, requires = "sumocfg")]
-    pub duration: f64,
-    /// With --sumocfg: seconds to simulate before recording.
-    #[arg(long, default_value_t = 0.0, requires = "sumocfg")]
-    pub warmup: f64,
+    /// With --sumocfg: seconds to record [default: 60].
+    #[arg(long, requires = "sumocfg")]
+    pub duration: Option<f64>,
+    /// With --sumocfg: seconds to simulate before recording [default: 0].
+    #[arg(long, requires = "sumocfg")]
+    pub warmup: Option<f64>,
 }
 
 impl ScenarioArg {
     /// Loads and validates the scenario.
     pub fn load(&self) -> Result<ScenarioSpec> {
         Ok(match (&self.scenario, &self.sumocfg) {
-            (Some(s), _) => ScenarioSpec::resolve(s)?,
-            (None, Some(cfg)) => ScenarioSpec::from_sumocfg(cfg, self.duration, self.warmup, self.ego.clone())?,
+            (Some(s), _) => {
+                // clap's `requires` does not see these beside a positional scenario (it conflicts with --sumocfg).
+                if let Some(flag) = [(self.ego.is_some(), "--ego-id"), (self.duration.is_some(), "--duration"), (self.warmup.is_some(), "--warmup")].into_iter().find(|f| f.0).map(|f| f.1) {
+                    bail!("{flag} is for --sumocfg (a library scenario sets its own ego, duration and warm-up)");
+                }
+                ScenarioSpec::resolve(s)?
+            }
+            (None, Some(cfg)) => ScenarioSpec::from_sumocfg(cfg, self.duration.unwrap_or(60.0), self.warmup.unwrap_or(0.0), self.ego.clone())?,
             (None, None) => bail!("name a scenario (see `harness scenarios`) or pass --sumocfg PATH"),
         })
     }
