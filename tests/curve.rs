@@ -51,6 +51,15 @@ fn a_curve_puts_each_point_at_its_runs_mean_and_refuses_bad_points() {
     let first = fs::read(out.join("curve.json")).expect("curve.json");
     ok(harness(&args), "curve again");
     assert_eq!(first, fs::read(out.join("curve.json")).expect("curve.json"));
+    // A run over other frames (three windows, not two) is refused, and drawn with --mixed-frames.
+    let longer = write_run(&dir, "longer", &frames_jsonl(3, |_| 0.1));
+    let mixed = ["curve", "--point", &format!("model@1000={}", r[0]), "--point", &format!("model@2000={longer}"), "--out", out.to_str().expect("utf-8")];
+    let o = harness(&mixed);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("not over the same frames") && err.contains("--mixed-frames"), "{err}");
+    let mut with_flag = mixed.to_vec();
+    with_flag.push("--mixed-frames");
+    ok(harness(&with_flag), "curve --mixed-frames");
     for (point, want) in [
         (format!("model={}", r[0]), "expected LABEL@X=RUN"),
         (format!("model@many={}", r[0]), "is not a number"),

@@ -43,6 +43,10 @@ pub struct CurveArgs {
     /// Fit each picture's y axis to its points (default: from zero), to see lines that lie close together.
     #[arg(long)]
     y_fit: bool,
+    /// Draw points whose runs are over different frames (other sets, or other lengths): refused by default,
+    /// since such a curve mixes the model's change with the frames'.
+    #[arg(long)]
+    mixed_frames: bool,
     /// Folder to write curve.md, curve.json and the pictures into (created if missing).
     #[arg(long)]
     out: PathBuf,
@@ -104,13 +108,38 @@ fn parse_point(spec: &str) -> Result<(String, f64, Vec<Vec<PathBuf>>)> {
     Ok((label.trim().to_string(), x, parse_members(&format!("--point {spec}"), paths)?))
 }
 
-/// A run's statistics, as `harness eval` computes them.
-fn score(sets: &[PathBuf], recall: f64) -> Result<(usize, usize, Values)> {
+/// A run's statistics, as `harness eval` computes them, and the fingerprint of its frames ([`frames_key`]).
+fn score(sets: &[PathBuf], recall: f64) -> Result<(usize, usize, Values, u64)> {
     let frames = join_sets(sets)?;
     let names = sets.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
     let r = evaluate(&frames, &EvalConfig { recall, ..EvalConfig::default() }).with_context(|| format!("scoring {names}"))?;
     let (l2, c) = (&r.forecast.l2_cm, &r.collision_permille);
-    Ok((frames.len(), r.forecast.num_matched, [r.detection.ap.iou_0_5, r.detection.ap.iou_0_7, l2.at_1s, l2.at_3s, c.within_1s, c.within_3s]))
+    Ok((frames.len(), r.forecast.num_matched, [r.detection.ap.iou_0_5, r.detection.ap.iou_0_7, l2.at_1s, l2.at_3s, c.within_1s, c.within_3s], frames_key(&frames)))
+}
+
+/// What the frames are, whatever the forecaster: each frame's number and time, the ego's place and the true
+/// actors (ids and boxes), hashed (FNV-1a over their bits). Two runs over the same frames of the same sets
+/// share it; a run over other sets or another length does not.
+fn frames_key(frames: &[metrics::FrameRecord]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bits: u64| {
+        for b in bits.to_le_bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for f in frames {
+        eat(f.frame);
+        eat(f.t.to_bits());
+        eat(f.ego.x.to_bits());
+        eat(f.ego.y.to_bits());
+        eat(f.actors.len() as u64);
+        for a in &f.actors {
+            a.id.bytes().for_each(|b| eat(u64::from(b)));
+            eat(a.bbox.x.to_bits());
+            eat(a.bbox.y.to_bits());
+        }
+    }
+    h
 }
 
 fn as_map(v: &Values) -> BTreeMap<&'static str, f64> {
@@ -191,8 +220,23 @@ pub fn curve(a: &CurveArgs) -> Result<()> {
         }
     }
     eprintln!("scoring {} runs ...", runs.len());
-    let scored: Vec<(usize, usize, Values)> = runs.par_iter().map(|sets| score(sets, a.recall)).collect::<Result<_>>()?;
-    let scored_of = |sets: &Vec<PathBuf>| scored[runs.iter().position(|r| *r == sets).expect("every run was scored")];
+    let scored: Vec<(usize, usize, Values, u64)> = runs.par_iter().map(|sets| score(sets, a.recall)).collect::<Result<_>>()?;
+    if !a.mixed_frames {
+        if let Some(k) = scored.iter().position(|s| s.3 != scored[0].3) {
+            let name = |sets: &Vec<PathBuf>| sets.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
+            bail!(
+                "{} ({} frames) and {} ({} frames) are not over the same frames: give every point the same sets, or --mixed-frames to draw them anyway",
+                name(runs[0]),
+                scored[0].0,
+                name(runs[k]),
+                scored[k].0
+            );
+        }
+    }
+    let scored_of = |sets: &Vec<PathBuf>| {
+        let s = scored[runs.iter().position(|r| *r == sets).expect("every run was scored")];
+        (s.0, s.1, s.2)
+    };
     let mut points: Vec<PointRow> = specs
         .iter()
         .map(|(label, x, members)| {
