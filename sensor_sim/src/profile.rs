@@ -94,22 +94,22 @@ pub struct IntensityModel {
 #[derive(Debug, thiserror::Error)]
 pub enum ProfileError {
     /// The file could not be read.
-    #[error("cannot read LiDAR profile {}: {source}", path.display())]
+    // The causes are said in the messages and not also exposed as sources: a chained report (`{:#}`) says
+    // each once.
+    #[error("cannot read LiDAR profile {}: {error}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
         /// The I/O error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file is not TOML of the profile's schema (a missing, unknown or mistyped field).
-    #[error("LiDAR profile {origin}: {source}")]
+    #[error("LiDAR profile {origin}: {error}")]
     Parse {
         /// The file, or `builtin:<name>`.
         origin: String,
         /// The TOML error (it names the field and line).
-        #[source]
-        source: toml::de::Error,
+        error: toml::de::Error,
     },
     /// A field holds a value the ray caster cannot use.
     #[error("LiDAR profile {origin}: field `{field}`: {problem}")]
@@ -143,7 +143,7 @@ impl LidarProfile {
     /// A profile from a TOML file.
     pub fn from_path(path: &Path) -> Result<Self, ProfileError> {
         let text =
-            std::fs::read_to_string(path).map_err(|source| ProfileError::Read { path: path.to_owned(), source })?;
+            std::fs::read_to_string(path).map_err(|source| ProfileError::Read { path: path.to_owned(), error: source })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
@@ -162,7 +162,7 @@ impl LidarProfile {
     /// Parses and validates TOML text; `origin` names it in errors (a path, `builtin:hdl64`).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ProfileError> {
         let profile: Self =
-            toml::from_str(text).map_err(|source| ProfileError::Parse { origin: origin.to_owned(), source })?;
+            toml::from_str(text).map_err(|source| ProfileError::Parse { origin: origin.to_owned(), error: source })?;
         profile.validate(origin)?;
         Ok(profile)
     }
