@@ -11,6 +11,10 @@
 #   "vote_iou": 0.7 in config.json's detect section after the first chunk (the shipped detector's; scheduled
 #   sampling then draws its detections as inference decodes them);
 #   snapshots every 5000, and every 1000 from 40000 (for validating along the way), the final model the mean of 86000 ... 90000.
+# Session 46: machine restarts wipe data/ (sessions 43, 44 and 45 each lost the run), so the run's whole resumable
+# state (weights, Adam state, state.json, config, grid) is also kept in git under results/targets/fs42_run: after a
+# chunk, if data/fs42/save exists, the run dir is copied there (then committed by hand); on start, a committed
+# state further on than data/fs42/run is copied back and the run resumes from it, bit for bit.
 set -e
 cd /work/main
 H=${H:-data/bin42/harness}
@@ -20,11 +24,20 @@ COMMON="--preset cpu --variant spagnn --val-every 0 --val-frames 0 --checkpoint-
 W=data/fs42/run; SN=data/fs42/snap
 END=${END:-90000}
 snap() { mkdir -p $2.tmp && cp $1/model.bpk $1/config.json $1/state.json $1/grid.json $2.tmp/ && rm -rf $2 && mv $2.tmp $2; }
-at() { [ -e $W/state.json ] && grep -m1 -o '"iteration": *[0-9]*' $W/state.json | grep -o '[0-9]*$' || echo 0; }
+at() { local d=${1:-$W}; [ -e $d/state.json ] && grep -m1 -o '"iteration": *[0-9]*' $d/state.json | grep -o '[0-9]*$' || echo 0; }
+C=results/targets/fs42_run
+FILES="model.bpk optimizer.bpk state.json config.json grid.json"
 mkdir -p data/fs42
+if [ $(at $C) -gt $(at) ]; then
+  echo "resuming from the committed state at $(at $C) ($C)"
+  rm -rf $W.tmp && mkdir -p $W.tmp && for f in $FILES; do cp $C/$f $W.tmp/; done && rm -rf $W && mv $W.tmp $W
+fi
 for it in $(seq 1000 1000 $END); do
   [ -e $SN/$it/model.bpk ] && continue
-  if [ $(at) -lt $it ]; then
+  now=$(at)
+  # a restored run is already past this chunk, and its snapshot went with the machine
+  [ $now -gt $it ] && continue
+  if [ $now -lt $it ]; then
     if [ -e $W/state.json ]; then
       lr=2.5e-4; [ $it -gt 40000 ] && lr=5e-5; [ $it -gt 60000 ] && lr=1.5e-5; [ $it -gt 80000 ] && lr=5e-6
       $H train $MIX $COMMON --out $W --iterations $it --resume --base-lr $lr
@@ -40,6 +53,11 @@ if c["detect"].get("vote_iou") is None:
     open(p + ".tmp", "w").write(json.dumps(c, indent=2)); os.replace(p + ".tmp", p)
 PY
   if [ $it -ge 40000 ] || [ $((it % 5000)) -eq 0 ]; then snap $W $SN/$it; fi
+  if [ -e data/fs42/save ]; then
+    rm -rf $C.tmp && mkdir -p $C.tmp && for f in $FILES; do cp $W/$f $C.tmp/; done
+    (cd $C.tmp && sha256sum $FILES > SHA256SUMS) && rm -rf $C && mv $C.tmp $C && rm -f data/fs42/save
+    echo "saved $it to $C"
+  fi
   echo "at $it $(date)"
 done
 args=""; for it in $(seq 86000 1000 90000); do args="$args --checkpoint $SN/$it"; done
