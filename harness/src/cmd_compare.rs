@@ -350,8 +350,11 @@ pub fn compare_runs(a: &CompareArgs) -> Result<()> {
     if !(a.recall > 0.0 && a.recall <= 1.0) {
         bail!("--recall {}: expected a fraction in (0, 1]", a.recall);
     }
-    if a.block_frames == 0 || a.resamples == 0 {
-        bail!("--block-frames and --resamples must be at least 1");
+    if a.block_frames == 0 {
+        bail!("--block-frames 0: expected a block of at least 1 frame");
+    }
+    if a.resamples == 0 {
+        bail!("--resamples 0: expected at least 1 bootstrap resample");
     }
     let specs: Vec<(String, Vec<Vec<PathBuf>>)> = a.runs.iter().map(|s| parse_run(s)).collect::<Result<_>>()?;
     if specs.len() < 2 {

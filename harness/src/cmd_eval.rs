@@ -70,6 +70,13 @@ fn folder_of(file: &Path) -> &Path {
 pub fn write_by_speed(frames: &[FrameRecord], report: &MetricsReport, dir: &Path, cv_lag_s: f64) -> Result<String> {
     let matching = metrics::match_frames(frames, report.operating_point.iou);
     let by_speed = metrics::forecast_by_speed(frames, &matching, report.operating_point.score_threshold, cv_lag_s);
+    if by_speed.all.pairs_1s == 0 && by_speed.without_history > 0 {
+        // Not an error (the forecast's own columns stand), but a column of nothing should not pass unremarked.
+        eprintln!(
+            "eval: no true positive has the same actor's detection {cv_lag_s} s earlier ({} without): forecast_by_speed.json compares on pairs that have one, so it is empty; a shorter --cv-lag fills it",
+            by_speed.without_history
+        );
+    }
     for (name, bytes) in [
         ("forecast_by_speed.json", to_json(&by_speed)?),
         ("l2_by_speed.png", render_chart(&speed_chart(&by_speed)).map_err(anyhow::Error::msg)?),

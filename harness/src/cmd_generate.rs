@@ -129,6 +129,9 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
     if a.frames == 0 {
         bail!("--frames 0: nothing to generate");
     }
+    if a.jobs == 0 {
+        bail!("--jobs 0: expected at least 1 sequence at a time");
+    }
     let specs: Vec<ScenarioSpec> = a.scenario.iter().map(|s| ScenarioSpec::resolve(s)).collect::<Result<_, _>>()?;
     // The frames each scenario records: --frames, or fewer where the scenario ends first (said, not silent).
     let mut records: Vec<u64> = Vec::new();
@@ -176,7 +179,7 @@ pub fn generate(a: &GenerateArgs) -> Result<()> {
     );
     let exe = std::env::current_exe().context("locating the harness binary")?;
     let mut failures = Vec::new();
-    for batch in todo.chunks(a.jobs.max(1)) {
+    for batch in todo.chunks(a.jobs) {
         let mut children = Vec::new();
         for (scenario, seed) in batch {
             let scenario_arg = specs.iter().find(|s| &s.name == scenario).map(|s| s.dir.to_string_lossy().into_owned()).unwrap_or_else(|| scenario.clone());

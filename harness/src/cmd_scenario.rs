@@ -96,6 +96,10 @@ const PAST_SWEEPS: usize = 4;
 
 /// `harness scenario`.
 pub fn scenario(a: &ScenarioArgs) -> Result<()> {
+    // Said in the flag's own words, and before anything is simulated (the report would refuse it only at the end).
+    if !(a.recall > 0.0 && a.recall <= 1.0) {
+        anyhow::bail!("--recall {}: expected a fraction in (0, 1]", a.recall);
+    }
     let mut spec = a.scenario.load()?;
     crate::scenario_arg::apply_lead(&mut spec, a.lead_s)?;
     let seed = a.seed.unwrap_or(spec.seeds[0]);

@@ -336,6 +336,10 @@ pub struct AddRaysArgs {
 /// `harness add-rays`: the checkpoint with the LiDAR stem widened by the three sensor-ray channels, their weights
 /// zero, so that it detects and forecasts exactly as before; `train --resume` on the new folder fine-tunes it.
 pub fn add_rays(a: &AddRaysArgs) -> Result<()> {
+    // The flags' rules in the flags' words (the configuration check would say config.json).
+    if !(a.gain.is_finite() && a.gain > 0.0 && a.gain <= 1000.0) {
+        bail!("--gain {}: expected a number in (0, 1000]", a.gain);
+    }
     let command = command_line();
     let device = spagnn::Device::flex();
     let state = spagnn::checkpoint::add_sensor_rays(&a.checkpoint, &a.out, a.gain, &device, &command).context("adding the sensor-ray channels")?;
@@ -364,10 +368,10 @@ pub struct AddRefinerArgs {
     #[arg(long)]
     out: PathBuf,
     /// Metres of the window ahead of and behind each box centre.
-    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().half_length_m)]
+    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().half_length_m, allow_negative_numbers = true)]
     half_length_m: f32,
     /// Metres of the window to each side.
-    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().half_width_m)]
+    #[arg(long, default_value_t = spagnn::config::RefineConfig::default().half_width_m, allow_negative_numbers = true)]
     half_width_m: f32,
     /// Training: only detections scoring at least this learn.
     #[arg(long, default_value_t = spagnn::config::RefineConfig::default().min_score)]
@@ -383,6 +387,17 @@ pub struct AddRefinerArgs {
 /// `harness add-refiner`: the checkpoint with a box refiner whose last layer is zero (the same detections and
 /// forecasts as before); `train --resume` on the new folder trains the refiner alone.
 pub fn add_refiner(a: &AddRefinerArgs) -> Result<()> {
+    for (flag, v) in [("--half-length-m", a.half_length_m), ("--half-width-m", a.half_width_m)] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("{flag} {v}: expected metres > 0");
+        }
+    }
+    if !(a.match_iou > 0.0 && a.match_iou <= 1.0) {
+        bail!("--match-iou {}: expected an IoU in (0, 1]", a.match_iou);
+    }
+    if !(a.min_score >= 0.0 && a.min_score < 1.0) {
+        bail!("--min-score {}: expected a score in [0, 1)", a.min_score);
+    }
     let command = command_line();
     let refine = spagnn::config::RefineConfig { half_length_m: a.half_length_m, half_width_m: a.half_width_m, min_score: a.min_score, match_iou: a.match_iou, ..Default::default() };
     let device = spagnn::Device::flex();
@@ -415,6 +430,9 @@ pub struct AddFreeSpaceArgs {
 /// `harness add-free-space`: the checkpoint with the LiDAR stem widened by the free-space channel, its weights
 /// zero (the same detections and forecasts as before); `train --resume` on the new folder fine-tunes it.
 pub fn add_free_space(a: &AddFreeSpaceArgs) -> Result<()> {
+    if !(8..=65536).contains(&a.azimuth_bins) {
+        bail!("--azimuth-bins {}: expected 8 to 65536 bins", a.azimuth_bins);
+    }
     let command = command_line();
     let slices = checkpoint_slices(&a.checkpoint, a.slices)?;
     let fs = spagnn::config::FreeSpaceConfig { azimuth_bins: a.azimuth_bins, ..spagnn::config::FreeSpaceConfig::for_slices(slices) };
@@ -812,6 +830,12 @@ pub fn train(a: &TrainArgs) -> Result<()> {
     }
     if a.out.exists() && !a.out.is_dir() {
         bail!("--out {}: is a file; give a checkpoint folder", a.out.display());
+    }
+    if a.batch_size == Some(0) {
+        bail!("--batch-size 0: expected at least 1 sample an iteration");
+    }
+    if let Some(lr) = a.base_lr.filter(|lr| !(lr.is_finite() && *lr > 0.0)) {
+        bail!("--base-lr {lr}: must be a positive number");
     }
     let loss_weights = a.loss_weights.as_deref().map(parse_loss_weights).transpose()?;
     let set = TrainSet::open(&a.data)?;

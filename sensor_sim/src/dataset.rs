@@ -174,8 +174,20 @@ pub struct DatasetDir {
 const SUBDIRS: [&str; 6] = ["points", "labels", "tracks", "maps", "poses", "done"];
 
 impl DatasetDir {
-    /// Creates (or opens for writing) a set at `root`.
+    /// Creates (or opens for writing) a set at `root`: a new or empty folder, or a set made earlier. A folder
+    /// that holds anything else (a scenario, a results folder, a home directory) is refused before anything is
+    /// written into it.
     pub fn create(root: &Path) -> Result<Self, DatasetError> {
+        if let Ok(entries) = fs::read_dir(root) {
+            let ours = |n: &str| SUBDIRS.contains(&n) || n == "ImageSets" || n == "manifest.json" || n.ends_with(".tmp");
+            let mut other: Vec<String> = entries.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| !ours(n)).collect();
+            if !other.is_empty() {
+                other.sort();
+                let shown = other.iter().take(3).map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ");
+                let more = if other.len() > 3 { format!(" and {} more", other.len() - 3) } else { String::new() };
+                return Err(file_err(root, format!("holds {shown}{more}, so it is not a set made by `harness generate`: give a new or empty folder, or a set to extend")));
+            }
+        }
         for d in SUBDIRS.iter().chain(&["ImageSets"]) {
             let p = root.join(d);
             fs::create_dir_all(&p).map_err(|e| file_err(&p, e))?;
@@ -427,6 +439,24 @@ mod tests {
         assert_eq!(f32_bytes - size(&id16), 16, "8 values, 2 bytes fewer each");
         let err = dir.write_frame(&id16, &[[70000.0, 0.0, 0.0, 0.0]], PointPrecision::F16, &[], b"{}", (&[crate::raster::MAP_CHANNELS.len(), 2, 3], &map)).expect_err("too far").to_string();
         assert!(err.contains("float16") && err.contains("70000"), "{err}");
+        let _ = fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_folder_that_is_not_a_set_is_refused_untouched_and_a_set_reopens() {
+        let root = std::env::temp_dir().join(format!("interplay-dataset-foreign-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&root);
+        fs::create_dir_all(&root).expect("dir");
+        fs::write(root.join("scenario.toml"), "name = \"x\"\n").expect("file");
+        let err = DatasetDir::create(&root).expect_err("a scenario folder").to_string();
+        assert!(err.contains("`scenario.toml`") && err.contains("not a set"), "{err}");
+        let left: Vec<_> = fs::read_dir(&root).expect("dir").flatten().map(|e| e.file_name()).collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("scenario.toml")], "nothing written into it");
+        fs::remove_file(root.join("scenario.toml")).expect("rm");
+        // Empty: made a set; a set: opened again for writing.
+        DatasetDir::create(&root).expect("empty folder");
+        fs::write(root.join("manifest.json"), "{}").expect("manifest");
+        DatasetDir::create(&root).expect("a set made earlier");
         let _ = fs::remove_dir_all(&root);
     }
 }

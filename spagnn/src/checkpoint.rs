@@ -406,7 +406,9 @@ fn widen_checkpoint(
         return Err(invalid(out, "already holds a checkpoint: choose another output folder"));
     }
     let loaded = load(dir, device, false)?;
-    let (cfg, model) = widen(&loaded.config, &loaded.model).map_err(|e| invalid(&dir.join(CONFIG_FILE), e))?;
+    // The checkpoint folder, not its config.json, is what the addition does not fit (it already has the part, or
+    // its voxel is larger than the window asked for): config.json itself read fine.
+    let (cfg, model) = widen(&loaded.config, &loaded.model).map_err(|e| invalid(dir, e))?;
     let mut state = loaded.state.clone();
     state.command = if state.command.is_empty() { command.to_string() } else { format!("{}\n{command}", state.command) };
     save(out, &cfg, &model, None, &state)

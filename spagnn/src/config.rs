@@ -512,8 +512,15 @@ impl SpagnnConfig {
             return bad(format!("detect.top_k {} (<= 100000), future_steps {} (<= 1000) or an RRoI of {rroi_cells} cells (<= 1e6)", self.detect.top_k, self.future_steps));
         }
         let t = &self.train;
-        if t.batch_size == 0 || !(t.base_lr > 0.0) || t.schedule_probs.iter().any(|p| !(0.0..=1.0).contains(p)) {
-            return bad("train: batch_size >= 1, base_lr > 0, schedule_probs in [0, 1]".into());
+        // One rule a message, the one broken, in the field's own name.
+        if t.batch_size == 0 {
+            return bad("train: batch_size 0, expected at least 1".into());
+        }
+        if !(t.base_lr > 0.0) {
+            return bad(format!("train: base_lr {}, expected a number > 0", t.base_lr));
+        }
+        if let Some(p) = t.schedule_probs.iter().find(|p| !(0.0..=1.0).contains(*p)) {
+            return bad(format!("train: schedule_probs holds {p}, expected probabilities in [0, 1]"));
         }
         Ok(())
     }
