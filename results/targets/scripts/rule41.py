@@ -1,6 +1,8 @@
 import json, sys
 sets = ["sumo64_s2", "sumo64_s3", "sumo32_s2", "sumo32_s3"]
-m = {s: json.load(open(f"data/val41/avg/{s}/metrics.json")) for s in sets}
+# The validations judged: data/val41/avg (the forty-first session), or the folder given (ship42.sh: data/val42/avg).
+root = sys.argv[1] if len(sys.argv) > 1 else "data/val41/avg"
+m = {s: json.load(open(f"{root}/{s}/metrics.json")) for s in sets}
 ap = {s: m[s]["detection"]["ap"]["0.7"] for s in sets}
 col = {s: m[s]["collision_permille"]["0-3s"] for s in sets}
 a = sum(ap.values()) / 4; b = (ap["sumo64_s3"] + ap["sumo32_s3"]) / 2; c = sum(col.values()) / 4

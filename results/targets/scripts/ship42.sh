@@ -1,7 +1,7 @@
 #!/bin/bash
 # Session 43, for when train42.sh has finished: the from-scratch free-space run's final model (data/fs42/avg, the
 # mean of snapshots 86000 ... 90000) on the four held-out sets (3600 frames each, data/val42/avg/<set>), judged by
-# rule42.txt (rule42.py). Only if the rule holds: 112000 is kept as models/spagnn_cpu_112000, data/fs42/avg becomes
+# rule42.txt (rule41.py on data/val42/avg: the rule is the forty-first session's, unchanged). Only if the rule holds: 112000 is kept as models/spagnn_cpu_112000, data/fs42/avg becomes
 # models/spagnn_cpu with its held-out read-outs (seed 2: hdl64 as the plain names, hdl32 as *_hdl32), and what
 # depends on the main job's model is run again (the CI baseline, results/benchmark_main, results/ego; the old
 # sweep outputs moved to data/ship42_old first, since a sweep does not overwrite a run). It commits nothing: read
@@ -18,7 +18,7 @@ for d in sumo64_s2 sumo64_s3 sumo32_s2 sumo32_s3; do
   $H validate --checkpoint $A --data data/$d --val-frames 3600 --out $out.tmp > $out.log 2>&1 && mv $out.tmp $out
   echo "ship42: validated $d $(date)"
 done
-if ! python3 results/targets/scripts/rule42.py; then echo "ship42: the rule does not hold; not shipped"; exit 2; fi
+if ! python3 results/targets/scripts/rule41.py data/val42/avg; then echo "ship42: the rule does not hold; not shipped"; exit 2; fi
 [ "${VALIDATE_ONLY:-0}" = 1 ] && exit 0
 
 M=models/spagnn_cpu
