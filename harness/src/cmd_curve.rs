@@ -108,38 +108,13 @@ fn parse_point(spec: &str) -> Result<(String, f64, Vec<Vec<PathBuf>>)> {
     Ok((label.trim().to_string(), x, parse_members(&format!("--point {spec}"), paths)?))
 }
 
-/// A run's statistics, as `harness eval` computes them, and the fingerprint of its frames ([`frames_key`]).
+/// A run's statistics, as `harness eval` computes them, and the digest of its frames ([`metrics::frames_digest`]).
 fn score(sets: &[PathBuf], recall: f64) -> Result<(usize, usize, Values, u64)> {
     let frames = join_sets(sets)?;
     let names = sets.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
     let r = evaluate(&frames, &EvalConfig { recall, ..EvalConfig::default() }).with_context(|| format!("scoring {names}"))?;
     let (l2, c) = (&r.forecast.l2_cm, &r.collision_permille);
-    Ok((frames.len(), r.forecast.num_matched, [r.detection.ap.iou_0_5, r.detection.ap.iou_0_7, l2.at_1s, l2.at_3s, c.within_1s, c.within_3s], frames_key(&frames)))
-}
-
-/// What the frames are, whatever the forecaster: each frame's number and time, the ego's place and the true
-/// actors (ids and boxes), hashed (FNV-1a over their bits). Two runs over the same frames of the same sets
-/// share it; a run over other sets or another length does not.
-fn frames_key(frames: &[metrics::FrameRecord]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bits: u64| {
-        for b in bits.to_le_bytes() {
-            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    for f in frames {
-        eat(f.frame);
-        eat(f.t.to_bits());
-        eat(f.ego.x.to_bits());
-        eat(f.ego.y.to_bits());
-        eat(f.actors.len() as u64);
-        for a in &f.actors {
-            a.id.bytes().for_each(|b| eat(u64::from(b)));
-            eat(a.bbox.x.to_bits());
-            eat(a.bbox.y.to_bits());
-        }
-    }
-    h
+    Ok((frames.len(), r.forecast.num_matched, [r.detection.ap.iou_0_5, r.detection.ap.iou_0_7, l2.at_1s, l2.at_3s, c.within_1s, c.within_3s], metrics::frames_digest(&frames)))
 }
 
 fn as_map(v: &Values) -> BTreeMap<&'static str, f64> {

@@ -277,23 +277,49 @@ fn ratio(num: f64, den: f64, scale: f64) -> f64 {
     if den == 0.0 { 0.0 } else { scale * num / den }
 }
 
+/// FNV-1a, 64-bit: a digest of bits, cheap and the same on every machine.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+
+    fn eat(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 = (self.0 ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
 /// FNV-1a over the bits of a frame's time and of every actor box, in order: runs over one set read the same
 /// labels, so their digests agree exactly.
 fn truth_digest(frame: &FrameRecord) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |v: f64| {
-        for byte in v.to_bits().to_le_bytes() {
-            h = (h ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    };
-    eat(frame.t);
+    let mut h = Fnv::new();
+    h.eat(&frame.t.to_bits().to_le_bytes());
     for a in &frame.actors {
         let b = &a.bbox;
         for v in [b.x, b.y, b.heading, b.length, b.width] {
-            eat(v);
+            h.eat(&v.to_bits().to_le_bytes());
         }
     }
-    h
+    h.0
+}
+
+/// What a run's frames are, whatever the forecaster: each frame's number, actor ids and [`truth_digest`], in
+/// order, as one digest. Two runs over the same frames of the same sets share it; a run over other sets or of
+/// another length does not (what [`compare`] checks frame by frame, for a whole run at once).
+pub fn frames_digest(frames: &[FrameRecord]) -> u64 {
+    let mut h = Fnv::new();
+    for f in frames {
+        h.eat(&f.frame.to_le_bytes());
+        h.eat(&truth_digest(f).to_le_bytes());
+        for a in &f.actors {
+            h.eat(a.id.as_bytes());
+            h.eat(&[0]);
+        }
+    }
+    h.0
 }
 
 fn check_same_frames(a: &RunItems, b: &RunItems) -> Result<(), MetricsError> {

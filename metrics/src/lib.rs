@@ -34,7 +34,7 @@ pub use collision::{
     COLLISION_HORIZONS_S, CollisionRates, FrameCollisions, TrajectoryCollision, collision_counts, collision_rates,
     first_collision_times,
 };
-pub use compare::{BootstrapConfig, Comparison, RunDraws, RunItems, SpeedRange, Statistic, blocks, compare, compare_groups, run_items, run_items_at_speed};
+pub use compare::{BootstrapConfig, Comparison, RunDraws, RunItems, SpeedRange, Statistic, blocks, compare, compare_groups, frames_digest, run_items, run_items_at_speed};
 pub use distributions::{gaussian_entropy, gaussian_nll, von_mises_entropy, von_mises_nll};
 pub use ego::{EgoOutcome, EgoSample, MovingBox, TtcConfig, ego_outcome, time_to_collision};
 pub use ego_from_frames::ego_samples_from_frames;
