@@ -848,10 +848,7 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         }
         let extra = TrainSet::open(dir)?;
         if extra.input != set.input {
-            let says = |i: &spagnn::config::InputConfig| {
-                format!("{} LiDAR and {} map channels, {} x {} cells of {} m from ({}, {}) m", i.lidar_channels, i.map_channels, i.nx, i.ny, i.voxel_m, i.x_min_m, i.y_min_m)
-            };
-            bail!("--extra-data {}: its grid or map channels ({}) differ from --data {}'s ({})", dir.display(), says(&extra.input), a.data.display(), says(&set.input));
+            bail!("--extra-data {}: its grid or map channels ({}) differ from --data {}'s ({})", dir.display(), extra.input, a.data.display(), set.input);
         }
         dirs.push(dir);
         sets.push(extra);
@@ -931,9 +928,6 @@ pub fn train(a: &TrainArgs) -> Result<()> {
         if let Some(lr) = a.base_lr {
             // A step decay: the new rate is saved in config.json with the next checkpoint, so a later resume
             // keeps it; the command that changed it is recorded in state.json's `command`.
-            if !(lr.is_finite() && lr > 0.0) {
-                bail!("--base-lr {lr}: must be a positive number");
-            }
             eprintln!("train: base learning rate {:.3e} -> {lr:.3e} from iteration {}", t.config.train.base_lr, t.iteration);
             t.config.train.base_lr = lr;
             t.config.validate()?;

@@ -140,6 +140,13 @@ pub struct InputConfig {
     pub voxel_m: f32,
 }
 
+/// "L LiDAR + M map channels on NY x NX cells of V m from (X, Y)": a geometry as the errors that compare two say it.
+impl std::fmt::Display for InputConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} LiDAR + {} map channels on {} x {} cells of {} m from ({}, {})", self.lidar_channels, self.map_channels, self.ny, self.nx, self.voxel_m, self.x_min_m, self.y_min_m)
+    }
+}
+
 /// One stream of the backbone: four residual blocks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StreamConfig {
@@ -529,21 +536,8 @@ impl SpagnnConfig {
     pub fn check_input(&self, other: &InputConfig) -> Result<(), ConfigError> {
         if &self.input != other {
             return Err(ConfigError::Input(format!(
-                "the model was built for {} LiDAR + {} map channels on {} x {} cells of {} m from ({}, {}), the input has {} + {} on {} x {} of {} m from ({}, {})",
-                self.input.lidar_channels,
-                self.input.map_channels,
-                self.input.ny,
-                self.input.nx,
-                self.input.voxel_m,
-                self.input.x_min_m,
-                self.input.y_min_m,
-                other.lidar_channels,
-                other.map_channels,
-                other.ny,
-                other.nx,
-                other.voxel_m,
-                other.x_min_m,
-                other.y_min_m
+                "the model was built for {}, the input has {}",
+                self.input, other
             )));
         }
         Ok(())
